@@ -25,3 +25,14 @@ add:
 sh_add:           # crossover 2 pi (1.5-2) Hz (Savaresi & Spelta 2007)
   lateral: {c_min: 2.0e3, c_max: 8.0e4, crossover_hz: 1.5}
   vertical: {c_min: 1.5e3, c_max: 3.0e4, crossover_hz: 1.5}
+modal_skyhook:    # skyhook on the car body's modes: sway, yaw and roll (through a lever) with the lateral
+                  # dampers; bounce, pitch and roll with the vertical ones. Tuned by coordinate search
+                  # (the algorithm of `monorail tune --law modal_skyhook --search coordinate --objective
+                  # lateral`; MonorailTrain-v0, 80 km/h, class B, AW0, tuning seeds 2000100-2000103,
+                  # 20 s; never the evaluation seeds), 12 rounds from the per-damper skyhook's gains
+                  # with single-gain scans first: yaw and roll matter, sway barely does. The search
+                  # ended at c_roll 4.1e5 (on validation seeds 2000104-2000111: lateral -8.3 %,
+                  # vertical -1.2 % but +0.3 % on one seed); 2.5e5 keeps the vertical index below
+                  # passive on every validation seed (lateral -7.9 %, vertical -2.2 %)
+  lateral: {c_sway: 7.8e+3, c_yaw: 6.4e+4, sway_point_below_floor_m: 1.1, c_min: 2.0e+3}
+  vertical: {c_bounce: 4.4e+4, c_pitch: 2.7e+4, c_roll: 2.5e+5, c_min: 1.5e+3}

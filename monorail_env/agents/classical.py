@@ -5,9 +5,12 @@ at the damper, the damper's relative velocity, and for groundhook the bogie's ve
 they come from what a vehicle's own sensors give: the env's floor accelerometers, their leaky
 integrals (``observe_velocity_estimate``) and the dampers' relative-velocity sensors
 (``observe_damper_state``); roll rate, needed at the vertical dampers beside the centre line, is
-integrated from the roll gyroscope channel here. ``velocities="true"`` reads the simulator's exact
-velocities instead, an upper bound on what the law can do. The law's desired force becomes the
-normalised force command ``F / force_scale_N`` (``action_mode="force"``).
+integrated from the roll gyroscope channel here. The modal skyhook works on each car's rigid-body
+modes instead, built from the floor velocities above both bogies and the roll rate.
+``velocities="true"`` reads the simulator's exact velocities instead: the ideal-sensor case (not
+always better: exact absolute velocities include the slow track-following motion that the leaky
+estimate filters out, which the per-damper skyhook then fights). The law's desired force becomes
+the normalised force command ``F / force_scale_N`` (``action_mode="force"``).
 """
 
 from __future__ import annotations
@@ -31,6 +34,15 @@ REQUIRED_ENV_KWARGS = {"action_mode": "force", "observe_damper_state": True, "ob
 ROLL_RATE_TAU_S = 2.0
 _DAMPER = re.compile(r"^car(\d+)_(front|rear)_bogie_(lateral_damper|vertical_damper_l|vertical_damper_r)$")
 POINT_OF_BOGIE = {"front": 0, "rear": 2}  # floor point index above each bogie
+_SAME = {"passive": ("c",), "skyhook_on_off": ("c_min", "c_max"), "skyhook": ("c_sky", "c_min"),
+         "groundhook": ("c_gnd", "c_min"), "hybrid": ("gain", "alpha", "c_min"), "add": ("c_min", "c_max"),
+         "sh_add": ("c_min", "c_max", "crossover_hz")}
+#: The gains each law reads, per damper group.
+REQUIRED_GAINS: dict[str, dict[str, tuple[str, ...]]] = {
+    **{law: {"lateral": keys, "vertical": keys} for law, keys in _SAME.items()},
+    "modal_skyhook": {"lateral": ("c_sway", "c_yaw", "sway_point_below_floor_m", "c_min"),
+                      "vertical": ("c_bounce", "c_pitch", "c_roll", "c_min")},
+}
 
 
 def gains_file() -> Path:
@@ -76,6 +88,10 @@ class ClassicalPolicy:
             if env.config.get(key, getattr(env, key, None)) != value:
                 raise ValueError(f"the env needs {key}={value!r} for a classical policy (see REQUIRED_ENV_KWARGS)")
         self.gains = self.gains or load_gains()[self.law]
+        for group, keys in REQUIRED_GAINS[self.law].items():
+            missing = [k for k in keys if k not in self.gains.get(group, {})]
+            if missing:
+                raise ValueError(f"gains of {self.law}: {group} needs {list(keys)}; missing {missing}")
         self._parse_dampers()
         self.reset()
 
@@ -106,23 +122,43 @@ class ClassicalPolicy:
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)
 
     def _signals(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(v_body, v_rel, a_body) along each controlled damper's axis."""
+        """(v_body, v_rel, a_body) along each controlled damper's axis; also keeps the cars' floor
+        velocities ``self._floor_vel`` (n_cars, 3 points, [vertical, lateral]) and roll rates
+        ``self._roll`` (rad/s) for the modal law."""
         env = self.env.unwrapped
         s = env.observation_structure
         n_cars = env.simulator.scenario.n_cars
         acc = obs[s["floor_acceleration"]].reshape(n_cars, 3, 2)  # vertical, lateral
         ang = obs[s["angular_acceleration"]].reshape(n_cars, 3)
-        vel = obs[s["floor_velocity_estimate"]].reshape(n_cars, 3, 2)
+        vel = obs[s["floor_velocity_estimate"]].reshape(n_cars, 3, 2).astype(float)
         v_rel = np.asarray(obs[s["damper_velocity"]], dtype=float)
         dt = env.dt
         self._roll_rate += dt * ang[:, 0] - dt / ROLL_RATE_TAU_S * self._roll_rate
         direction = np.where(self._lateral, 1, 0)
         a_body = acc[self._car, self._point, direction].astype(float)
-        v_body = vel[self._car, self._point, direction].astype(float)
+        v_body = vel[self._car, self._point, direction]
         v_body = v_body + np.where(self._lateral, 0.0, self._roll_rate[self._car] * self._side_y)
+        self._floor_vel, self._roll = vel, self._roll_rate
         if self.velocities == "true":
             v_body, v_rel = self._true_velocities()
+            self._floor_vel, self._roll = self._true_floor_velocities()
         return v_body, v_rel, a_body
+
+    def _true_floor_velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact floor-point velocities in each car body's frame (n_cars, 3, [vertical, lateral]) and
+        the exact roll rates, from the simulator state."""
+        sim = self.env.unwrapped.simulator
+        d = sim.data
+        points = sim.floor_point_offsets_m()  # body frame, (n_cars, 3 points, xyz)
+        vel = np.empty((len(points), 3, 2))
+        roll = np.empty(len(points))
+        for c, (body, dof) in enumerate(sim.tables.car_i):
+            v_local = d.xmat[body].reshape(3, 3).T @ d.qvel[dof:dof + 3]
+            omega = d.qvel[dof + 3:dof + 6]  # a free joint's angular velocity is in the body frame
+            v_points = v_local + np.cross(omega, points[c])
+            vel[c, :, 0], vel[c, :, 1] = v_points[:, 2], v_points[:, 1]
+            roll[c] = omega[0]
+        return vel, roll
 
     def _true_velocities(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact body-side and relative velocities along each damper axis, from the simulator state."""
@@ -141,9 +177,34 @@ class ClassicalPolicy:
             v_body[i] = float(v @ axis)
         return v_body, sim.outputs["damp_out"][self._ctrl_rows, K.DO_VREL].copy()
 
+    def _modal_skyhook_shares(self) -> np.ndarray:
+        """Each damper's share of the modal skyhook forces (N), from the cars' floor velocities.
+
+        Per car: sway and yaw from the floor points above the bogies (mean and half difference of
+        their lateral velocities), bounce and pitch likewise from their vertical velocities, roll
+        from the roll rate. A lateral damper is asked for ``-(c_sway (v_sway + h phi') + c_yaw v_yaw)``
+        with ``h = sway_point_below_floor_m`` (so the law damps the sway of a point that far below
+        the floor, mixing in roll); a vertical damper at lateral offset y for
+        ``-(c_bounce v_bounce + c_pitch v_pitch + c_roll y phi')``; yaw and pitch terms change sign
+        between the front and rear bogie.
+        """
+        vel, roll = self._floor_vel, self._roll
+        lateral, vertical = self.gains["lateral"], self.gains["vertical"]
+        front_minus_rear = np.where(self._point == POINT_OF_BOGIE["front"], 1.0, -1.0)
+        front, rear = POINT_OF_BOGIE["front"], POINT_OF_BOGIE["rear"]
+        mean = 0.5 * (vel[:, front] + vel[:, rear])  # (n_cars, [vertical, lateral])
+        half_diff = 0.5 * (vel[:, front] - vel[:, rear])
+        car = self._car
+        f_lat = -(lateral["c_sway"] * (mean[car, 1] + lateral["sway_point_below_floor_m"] * roll[car])
+                  + lateral["c_yaw"] * front_minus_rear * half_diff[car, 1])
+        f_ver = -(vertical["c_bounce"] * mean[car, 0] + vertical["c_pitch"] * front_minus_rear * half_diff[car, 0]
+                  + vertical["c_roll"] * self._side_y * roll[car])
+        return np.where(self._lateral, f_lat, f_ver)
+
     def desired_force(self, obs: np.ndarray) -> np.ndarray:
         v_body, v_rel, a_body = self._signals(obs)
         out = np.empty_like(v_rel)
+        shares = self._modal_skyhook_shares() if self.law == "modal_skyhook" else None
         for group in ("lateral", "vertical"):
             mask = self._lateral if group == "lateral" else ~self._lateral
             if not mask.any():
@@ -161,6 +222,8 @@ class ClassicalPolicy:
                 f = laws.groundhook(vw, vr, g["c_gnd"], g["c_min"])
             elif self.law == "hybrid":
                 f = laws.hybrid(vb, vw, vr, g["gain"], g["alpha"], g["c_min"])
+            elif self.law == "modal_skyhook":
+                f = laws.modal_skyhook(shares[mask], vr, g["c_min"])
             elif self.law == "add":
                 f = laws.add(ab, vr, g["c_min"], g["c_max"])
             else:

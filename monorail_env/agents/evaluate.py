@@ -181,6 +181,31 @@ def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int]
     return pd.DataFrame(results), traces
 
 
+def overview_markdown(df: pd.DataFrame) -> str:
+    """One row per scenario and controller: Sperling indices averaged over cars and seeds with the
+    change against passive, the seeds' spread of the car-mean lateral index, and the worst D2."""
+    keys = ["env_id", "speed_kmh", "track_class", "load_case"]
+    per_seed = df.groupby([*keys, "controller", "seed"]).agg(
+        lat=("sperling_lateral", "mean"), vert=("sperling_vertical", "mean"), d2=("d2_max", "max")).reset_index()
+    agg = per_seed.groupby([*keys, "controller"]).agg(
+        lat=("lat", "mean"), lat_std=("lat", "std"), vert=("vert", "mean"), d2=("d2", "max"),
+        seeds=("seed", "nunique")).reset_index()
+    lines = ["| env | km/h | class | load | controller | seeds | W lateral | ΔW_lat | W vertical | ΔW_vert | D2 max |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for sc_key, g in agg.groupby(keys):
+        base = g[g["controller"] == "passive"]
+        for _, r in g.iterrows():
+            d_lat = d_vert = ""
+            if not base.empty:
+                d_lat = f"{100 * (r['lat'] / base['lat'].iloc[0] - 1):+.1f} %"
+                d_vert = f"{100 * (r['vert'] / base['vert'].iloc[0] - 1):+.1f} %"
+            spread = 0.0 if pd.isna(r["lat_std"]) else r["lat_std"]
+            lines.append(f"| {sc_key[0]} | {sc_key[1]:g} | {sc_key[2]} | {sc_key[3]} | {r['controller']} | "
+                         f"{r['seeds']} | {r['lat']:.3f} ± {spread:.3f} | {d_lat} | {r['vert']:.3f} | {d_vert} | "
+                         f"{r['d2']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
 def summary_markdown(df: pd.DataFrame) -> str:
     """Mean ± std over seeds per scenario, controller and car, with the change against passive."""
     keys = ["env_id", "speed_kmh", "track_class", "load_case", "car"]
@@ -242,7 +267,7 @@ def plots(df: pd.DataFrame, traces: dict[str, Any], out: Path) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="monorail evaluate", description=__doc__.splitlines()[0])
-    parser.add_argument("--controllers", default="passive,mr_off,skyhook,groundhook,hybrid,add,sh_add",
+    parser.add_argument("--controllers", default="passive,mr_off,skyhook,groundhook,hybrid,add,sh_add,modal_skyhook",
                         help="comma-separated controllers (see the module help)")
     parser.add_argument("--quick", action="store_true", help="only MonorailTrain-v0, 80 km/h, class B, AW0")
     parser.add_argument("--seeds", type=int, default=3, help="held-out irregularity seeds per scenario")
@@ -264,7 +289,9 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(dir=out) as stage:
         st = Path(stage)
         df.to_csv(st / "evaluation.csv", index=False)
-        (st / "evaluation.md").write_text("# Controllers against passive\n\n" + summary_markdown(df))
+        (st / "evaluation.md").write_text(
+            "# Controllers against passive\n\n## Overview: mean of the cars (± the spread over seeds)\n\n"
+            + overview_markdown(df) + "\n## Per car (mean ± std over seeds)\n\n" + summary_markdown(df))
         for p in plots(df, traces, st):
             os.replace(p, out / p.name)
         os.replace(st / "evaluation.csv", out / "evaluation.csv")

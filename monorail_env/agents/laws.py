@@ -75,4 +75,14 @@ def sh_add(a_body: ArrayLike, v_body: ArrayLike, v_rel: ArrayLike, crossover_rad
     return -np.where(on, c_max, c_min) * vr
 
 
-LAWS = ("passive", "skyhook_on_off", "skyhook", "groundhook", "hybrid", "add", "sh_add")
+def modal_skyhook(f_sky: ArrayLike, v_rel: ArrayLike, c_min: float) -> Array:
+    """Modal skyhook, clipped: ``f_sky`` is each damper's share of the skyhook forces on the car body's
+    rigid modes (``ClassicalPolicy`` builds it from sway, yaw, roll, bounce and pitch velocities, as
+    in modal control of active secondary suspensions: Goodall & Mei, Handbook of Railway Vehicle
+    Dynamics, 2006, ch. 11). A damper gives its share where that resists ``v_rel``, else
+    ``-c_min * v_rel``; with equal modal gains this is the per-damper continuous skyhook."""
+    f, vr = np.asarray(f_sky, float), np.asarray(v_rel, float)
+    return np.where(f * vr < 0.0, f, -c_min * vr)
+
+
+LAWS = ("passive", "skyhook_on_off", "skyhook", "groundhook", "hybrid", "add", "sh_add", "modal_skyhook")

@@ -2,8 +2,10 @@
 
 ``action = clip(law(obs) + residual_scale * a, -1, 1)``: with a zero residual the wrapped env behaves
 exactly as the classical law, so training starts from it and can only improve on it by learning
-(residual policy learning; Silver et al. 2018, Johannink et al. 2019). The wrapper needs the env
-kwargs of ``classical.REQUIRED_ENV_KWARGS``.
+(residual policy learning; Silver et al. 2018, Johannink et al. 2019). ``residual_dampers`` limits
+the learned part to the lateral or the vertical dampers (a smaller action space that learns
+faster); the law still drives every controlled damper. The wrapper needs the env kwargs of
+``classical.REQUIRED_ENV_KWARGS``.
 """
 
 from __future__ import annotations
@@ -15,17 +17,30 @@ import numpy as np
 
 from .classical import ClassicalPolicy
 
+#: Which dampers the learned residual acts on.
+RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
+
 
 class ResidualWrapper(gym.Wrapper):
     """Adds a classical law's action to the agent's (scaled) residual action."""
 
     def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,
-                 velocities: str = "estimated", gains: dict[str, dict[str, float]] | None = None) -> None:
+                 velocities: str = "estimated", gains: dict[str, dict[str, float]] | None = None,
+                 residual_dampers: str = "all") -> None:
         """``gains`` pins the law's gains (as in agents/controllers.yaml); None reads that file, so a
         policy trained without pinned gains follows later edits of the file."""
         super().__init__(env)
         if not 0.0 < float(residual_scale) <= 2.0:
             raise ValueError(f"residual_scale = {residual_scale!r}: must be in (0, 2]")
+        if residual_dampers not in RESIDUAL_DAMPERS:
+            raise ValueError(f"residual_dampers = {residual_dampers!r}: allowed values are {list(RESIDUAL_DAMPERS)}")
+        names = env.unwrapped.action_names
+        self.residual_index = np.array([i for i, n in enumerate(names) if residual_dampers == "all"
+                                        or (residual_dampers == "lateral") == ("lateral" in n)], dtype=int)
+        if self.residual_index.size == 0:
+            raise ValueError(f"residual_dampers = {residual_dampers!r}: none of the controlled dampers {names}")
+        self.residual_dampers = residual_dampers
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (self.residual_index.size,), np.float32)
         self.law, self.residual_scale, self.velocities = law, float(residual_scale), velocities
         self.gains = gains
         self.base = ClassicalPolicy(env, law, gains=gains, velocities=velocities)
@@ -38,8 +53,9 @@ class ResidualWrapper(gym.Wrapper):
         return obs, info
 
     def combined_action(self, obs: np.ndarray, residual: np.ndarray) -> np.ndarray:
-        base = self.base.predict(obs)[0]
-        return np.clip(base + self.residual_scale * np.clip(residual, -1.0, 1.0), -1.0, 1.0).astype(np.float32)
+        combined = np.array(self.base.predict(obs)[0], dtype=np.float64)
+        combined[self.residual_index] += self.residual_scale * np.clip(residual, -1.0, 1.0)
+        return np.clip(combined, -1.0, 1.0).astype(np.float32)
 
     def step(self, action: Any):
         if self._obs is None:

@@ -200,6 +200,10 @@ class TrainSimulator:
         (n_cars, 3 points, [Wk vertical, Wd lateral]). Resets these accumulators only."""
         return self._take_ms((K.F_ISO_WK, K.F_ISO_WD))
 
+    def floor_point_offsets_m(self) -> np.ndarray:
+        """The floor accelerometer points in each car body's frame (n_cars, 3 points, xyz; m)."""
+        return self._floor_points.copy()
+
     def floor_velocity_estimate(self) -> np.ndarray:
         """Leaky-integrated floor accelerations (m/s), (n_cars, 3 points, [vertical, lateral]).
 

@@ -60,3 +60,82 @@ def test_bad_law_and_missing_observations_are_refused():
     with pytest.raises(ValueError, match="law = 'sky'"):
         ClassicalPolicy(e, "sky")
     e.close()
+
+
+def _modal_gains(c_lat: float, c_vert: float, lever: float = 0.0) -> dict[str, dict[str, float]]:
+    return {"lateral": {"c_sway": c_lat, "c_yaw": c_lat, "sway_point_below_floor_m": lever, "c_min": 2e3},
+            "vertical": {"c_bounce": c_vert, "c_pitch": c_vert, "c_roll": c_vert, "c_min": 1.5e3}}
+
+
+def test_modal_skyhook_with_equal_modal_gains_is_the_per_damper_skyhook(env):
+    """Sway/yaw and bounce/pitch/roll are a change of coordinates of the dampers' body velocities, so
+    equal modal gains must ask every damper for what the per-damper skyhook asks."""
+    sky = {"lateral": {"c_sky": 4e4, "c_min": 2e3}, "vertical": {"c_sky": 7e4, "c_min": 1.5e3}}
+    modal = ClassicalPolicy(env, "modal_skyhook", gains=_modal_gains(4e4, 7e4))
+    per_damper = ClassicalPolicy(env, "skyhook", gains=sky)
+    obs, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
+    for _ in range(30):
+        a_modal = modal.predict(obs)[0]
+        a_sky = per_damper.predict(obs)[0]
+        np.testing.assert_allclose(a_modal, a_sky, rtol=1e-5, atol=1e-6)
+        obs, *_ = env.step(a_modal)
+
+
+def test_modal_skyhook_shares_follow_each_mode(env):
+    """Constructed floor velocities: pure yaw asks the two lateral dampers for opposite forces, pure
+    roll the left and right vertical dampers, and the lever mixes roll into the sway term."""
+    u = env.unwrapped
+    names = np.array(u.action_names)
+    policy = ClassicalPolicy(env, "modal_skyhook", gains=_modal_gains(1e4, 2e4, lever=1.0))
+    lat_front = np.array(["front_bogie_lateral" in n for n in names])
+    lat_rear = np.array(["rear_bogie_lateral" in n for n in names])
+    vert = np.array(["vertical" in n for n in names])
+    yaw = np.zeros((1, 3, 2))
+    yaw[0, 0, 1], yaw[0, 2, 1] = 0.1, -0.1  # front floor point moves left, rear right
+    policy._floor_vel, policy._roll = yaw, np.zeros(1)
+    f = policy._modal_skyhook_shares()
+    np.testing.assert_allclose(f[lat_front], -1e4 * 0.1)
+    np.testing.assert_allclose(f[lat_rear], +1e4 * 0.1)
+    np.testing.assert_allclose(f[vert], 0.0)
+    policy._floor_vel, policy._roll = np.zeros((1, 3, 2)), np.array([0.05])
+    f = policy._modal_skyhook_shares()
+    np.testing.assert_allclose(f[vert], -2e4 * policy._side_y[vert] * 0.05)
+    np.testing.assert_allclose(f[lat_front | lat_rear], -1e4 * 1.0 * 0.05)  # roll through the lever
+    assert set(np.sign(policy._side_y[vert])) == {-1.0, 1.0}  # dampers on both sides: opposite roll shares
+
+
+def test_true_floor_velocities_match_mujoco_point_jacobians(env):
+    import mujoco
+
+    policy = ClassicalPolicy(env, "modal_skyhook", gains=_modal_gains(1e4, 2e4), velocities="true")
+    for _ in range(10):
+        env.step(np.zeros(env.action_space.shape, np.float32))
+    vel, roll = policy._true_floor_velocities()
+    sim = env.unwrapped.simulator
+    m, d = sim.model, sim.data
+    body, dof = sim.tables.car_i[0]
+    rot = d.xmat[body].reshape(3, 3)
+    for p, offset in enumerate(sim.floor_point_offsets_m()[0]):
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, jacp, jacr, d.xpos[body] + rot @ offset, body)
+        v_world = jacp @ d.qvel
+        assert vel[0, p, 0] == pytest.approx(rot[:, 2] @ v_world, abs=1e-9)
+        assert vel[0, p, 1] == pytest.approx(rot[:, 1] @ v_world, abs=1e-9)
+    assert roll[0] == pytest.approx(rot[:, 0] @ (jacr @ d.qvel), abs=1e-9)
+
+
+def test_missing_gains_are_named(env):
+    with pytest.raises(ValueError, match=r"gains of modal_skyhook: vertical needs .*missing \['c_roll'\]"):
+        gains = _modal_gains(1e4, 2e4)
+        del gains["vertical"]["c_roll"]
+        ClassicalPolicy(env, "modal_skyhook", gains=gains)
+
+
+def test_the_gains_file_gives_every_law_its_gains():
+    from monorail_env.agents.classical import REQUIRED_GAINS
+
+    data = load_gains()
+    assert set(data) == set(laws.LAWS) == set(REQUIRED_GAINS)
+    for law, groups in REQUIRED_GAINS.items():
+        for group, keys in groups.items():
+            assert set(keys) <= set(data[law][group]), (law, group)

@@ -22,7 +22,7 @@ def test_evaluate_writes_csv_markdown_and_plots(tmp_path, capsys):
     assert len(df) == 2 * 4  # two controllers, four cars
     assert df["sperling_lateral"].between(0.5, 5).all() and (df["mean_damper_power_W"] >= 0).all()
     md = (out / "evaluation.md").read_text()
-    assert "| skyhook |" in md and "ΔW_lat vs passive" in md
+    assert "| skyhook |" in md and "ΔW_lat vs passive" in md and "## Overview" in md
     assert (out / "sperling_vs_speed.png").stat().st_size > 0
     assert (out / "psd_passive_vs_active.png").stat().st_size > 0
 
@@ -34,3 +34,31 @@ def test_same_seed_same_result():
     assert a == b
     c = run_episode("passive", sc, 8, 2.0)["rows"]
     assert a[0]["sperling_lateral"] != c[0]["sperling_lateral"]
+
+
+def test_every_law_runs_on_both_velocity_sources():
+    import math
+
+    from monorail_env.agents.laws import LAWS
+
+    sc = Scenario("MonorailSingleCar-v0", 60.0, "B", "AW0")
+    for law in LAWS:
+        for controller in (law, f"{law}@true"):
+            row = run_episode(controller, sc, 11, 1.0)["rows"][0]
+            assert not row["terminated"], controller
+            assert all(math.isfinite(row[k]) for k in ("sperling_vertical", "sperling_lateral", "d2_max")), controller
+
+
+def test_overview_averages_cars_and_seeds_against_passive():
+    from monorail_env.agents.evaluate import overview_markdown
+
+    rows = []
+    for ctrl, lat in (("passive", 2.0), ("law", 1.8)):
+        for seed in (0, 1):
+            for car in (0, 1):
+                rows.append({"env_id": "E", "speed_kmh": 80.0, "track_class": "B", "load_case": "AW0",
+                             "controller": ctrl, "seed": seed, "car": car, "sperling_lateral": lat + 0.1 * car,
+                             "sperling_vertical": 3.0, "d2_max": 0.1 * (seed + car)})
+    md = overview_markdown(pd.DataFrame(rows))
+    law_row = next(line for line in md.splitlines() if "| law |" in line)
+    assert "| 1.850 ± 0.000 | -9.8 % | 3.000 | +0.0 % | 0.200 |" in law_row  # 1.85 / 2.05 - 1

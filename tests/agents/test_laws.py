@@ -60,3 +60,11 @@ def test_sh_add_uses_skyhook_at_low_and_add_at_high_frequency():
 
 def test_passive_is_linear_viscous():
     np.testing.assert_allclose(laws.passive([0.1, -0.2], 3e4), [-3e3, 6e3])
+
+
+def test_modal_skyhook_gives_the_share_only_where_it_resists_the_damper():
+    f_sky = np.array([-500.0, -500.0, 300.0, 300.0])
+    vr = np.array([0.05, -0.05, -0.02, 0.02])
+    f = laws.modal_skyhook(f_sky, vr, C_MIN)
+    np.testing.assert_allclose(f, [-500.0, C_MIN * 0.05, 300.0, -C_MIN * 0.02])
+    assert np.all(f * vr <= 0)

@@ -39,3 +39,18 @@ def test_residual_is_scaled_and_clipped():
     np.testing.assert_allclose(combined, np.clip(base + 0.25, -1, 1), rtol=1e-6)
     with pytest.raises(ValueError, match="residual_scale = 5"):
         ResidualWrapper(_env(), residual_scale=5)
+
+
+def test_residual_on_the_lateral_dampers_only():
+    env = _env()
+    wrapped = ResidualWrapper(env, law="modal_skyhook", residual_scale=0.5, residual_dampers="lateral")
+    names = env.unwrapped.action_names
+    lateral = np.array(["lateral" in n for n in names])
+    assert wrapped.action_space.shape == (int(lateral.sum()),)
+    obs, _ = wrapped.reset(seed=2)
+    base = copy.deepcopy(wrapped.base).predict(obs)[0]
+    combined = wrapped.combined_action(obs, np.full(wrapped.action_space.shape, 0.2))
+    np.testing.assert_allclose(combined[lateral], np.clip(base[lateral] + 0.1, -1, 1), rtol=1e-6)
+    np.testing.assert_array_equal(combined[~lateral], base[~lateral])  # the law alone on the others
+    with pytest.raises(ValueError, match="residual_dampers = 'roll'"):
+        ResidualWrapper(_env(), residual_dampers="roll")
