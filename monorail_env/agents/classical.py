@@ -45,8 +45,17 @@ REQUIRED_GAINS: dict[str, dict[str, tuple[str, ...]]] = {
 }
 
 
+def body_point_velocity(data: Any, body: int, dof: int, offsets: np.ndarray) -> np.ndarray:
+    """World-frame velocities (n, 3) of points fixed to a free-jointed body at body-frame ``offsets``
+    (n, 3): the joint's linear velocity is in the world frame, its angular velocity in the body's."""
+    rot = data.xmat[body].reshape(3, 3)
+    omega = rot @ data.qvel[dof + 3:dof + 6]
+    return data.qvel[dof:dof + 3] + np.cross(omega, np.atleast_2d(offsets) @ rot.T)
+
+
 def gains_file() -> Path:
-    """The gains file: ``$MONORAIL_GAINS_FILE`` if set (the tuner uses it), else agents/controllers.yaml."""
+    """The gains file: ``$MONORAIL_GAINS_FILE`` if set (e.g. per-scenario gains that ``monorail tune --write``
+    stored there), else agents/controllers.yaml."""
     override = os.environ.get("MONORAIL_GAINS_FILE")
     return Path(override) if override else Path(__file__).resolve().parents[2] / "agents" / "controllers.yaml"
 
@@ -121,10 +130,9 @@ class ClassicalPolicy:
         """Forget the roll-rate integral (call at the start of every episode)."""
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)
 
-    def _signals(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(v_body, v_rel, a_body) along each controlled damper's axis; also keeps the cars' floor
-        velocities ``self._floor_vel`` (n_cars, 3 points, [vertical, lateral]) and roll rates
-        ``self._roll`` (rad/s) for the modal law."""
+    def _signals(self, obs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(v_body, v_rel, a_body) along each controlled damper's axis, then for the modal law the
+        cars' floor velocities (n_cars, 3 points, [vertical, lateral]) and roll rates (rad/s)."""
         env = self.env.unwrapped
         s = env.observation_structure
         n_cars = env.simulator.scenario.n_cars
@@ -138,11 +146,11 @@ class ClassicalPolicy:
         a_body = acc[self._car, self._point, direction].astype(float)
         v_body = vel[self._car, self._point, direction]
         v_body = v_body + np.where(self._lateral, 0.0, self._roll_rate[self._car] * self._side_y)
-        self._floor_vel, self._roll = vel, self._roll_rate
+        roll = self._roll_rate
         if self.velocities == "true":
             v_body, v_rel = self._true_velocities()
-            self._floor_vel, self._roll = self._true_floor_velocities()
-        return v_body, v_rel, a_body
+            vel, roll = self._true_floor_velocities()
+        return v_body, v_rel, a_body, vel, roll
 
     def _true_floor_velocities(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact floor-point velocities in each car body's frame (n_cars, 3, [vertical, lateral]) and
@@ -153,11 +161,9 @@ class ClassicalPolicy:
         vel = np.empty((len(points), 3, 2))
         roll = np.empty(len(points))
         for c, (body, dof) in enumerate(sim.tables.car_i):
-            v_local = d.xmat[body].reshape(3, 3).T @ d.qvel[dof:dof + 3]
-            omega = d.qvel[dof + 3:dof + 6]  # a free joint's angular velocity is in the body frame
-            v_points = v_local + np.cross(omega, points[c])
-            vel[c, :, 0], vel[c, :, 1] = v_points[:, 2], v_points[:, 1]
-            roll[c] = omega[0]
+            v_local = body_point_velocity(d, body, dof, points[c]) @ d.xmat[body].reshape(3, 3)
+            vel[c, :, 0], vel[c, :, 1] = v_local[:, 2], v_local[:, 1]
+            roll[c] = d.qvel[dof + 3]  # body-frame angular velocity about the car's x axis
         return vel, roll
 
     def _true_velocities(self) -> tuple[np.ndarray, np.ndarray]:
@@ -169,16 +175,14 @@ class ClassicalPolicy:
         for i, row in enumerate(self._ctrl_rows):
             a_body, _, b_body, b_dof = t.damp_i[row, :4]
             pf = t.damp_f[row]
-            rb = d.xmat[b_body].reshape(3, 3)
-            pb = d.xpos[b_body] + rb @ pf[K.DF_PB:K.DF_PB + 3]
-            omega = rb @ d.qvel[b_dof + 3:b_dof + 6]
-            v = d.qvel[b_dof:b_dof + 3] + np.cross(omega, pb - d.xpos[b_body])
+            v = body_point_velocity(d, b_body, b_dof, pf[K.DF_PB:K.DF_PB + 3])[0]
             axis = d.xmat[a_body].reshape(3, 3) @ pf[K.DF_AXIS:K.DF_AXIS + 3]
             v_body[i] = float(v @ axis)
         return v_body, sim.outputs["damp_out"][self._ctrl_rows, K.DO_VREL].copy()
 
-    def _modal_skyhook_shares(self) -> np.ndarray:
-        """Each damper's share of the modal skyhook forces (N), from the cars' floor velocities.
+    def _modal_skyhook_shares(self, vel: np.ndarray, roll: np.ndarray) -> np.ndarray:
+        """Each damper's share of the modal skyhook forces (N), from the cars' floor velocities
+        ``vel`` (n_cars, 3 points, [vertical, lateral]) and roll rates ``roll``.
 
         Per car: sway and yaw from the floor points above the bogies (mean and half difference of
         their lateral velocities), bounce and pitch likewise from their vertical velocities, roll
@@ -188,7 +192,6 @@ class ClassicalPolicy:
         ``-(c_bounce v_bounce + c_pitch v_pitch + c_roll y phi')``; yaw and pitch terms change sign
         between the front and rear bogie.
         """
-        vel, roll = self._floor_vel, self._roll
         lateral, vertical = self.gains["lateral"], self.gains["vertical"]
         front_minus_rear = np.where(self._point == POINT_OF_BOGIE["front"], 1.0, -1.0)
         front, rear = POINT_OF_BOGIE["front"], POINT_OF_BOGIE["rear"]
@@ -202,9 +205,9 @@ class ClassicalPolicy:
         return np.where(self._lateral, f_lat, f_ver)
 
     def desired_force(self, obs: np.ndarray) -> np.ndarray:
-        v_body, v_rel, a_body = self._signals(obs)
+        v_body, v_rel, a_body, floor_vel, roll = self._signals(obs)
         out = np.empty_like(v_rel)
-        shares = self._modal_skyhook_shares() if self.law == "modal_skyhook" else None
+        shares = self._modal_skyhook_shares(floor_vel, roll) if self.law == "modal_skyhook" else None
         for group in ("lateral", "vertical"):
             mask = self._lateral if group == "lateral" else ~self._lateral
             if not mask.any():

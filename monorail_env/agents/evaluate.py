@@ -80,8 +80,9 @@ def _env_for(controller: str, scenario: Scenario, duration_s: float):
 
 
 def run_episode(controller: str, scenario: Scenario, seed: int, duration_s: float,
-                record_psd: bool = False) -> dict[str, Any]:
-    """One episode; per-car rows plus, optionally, the floor-centre accelerations for PSDs."""
+                record_psd: bool = False, gains: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
+    """One episode; per-car rows plus, optionally, the floor-centre accelerations for PSDs.
+    ``gains`` overrides a classical law's gains file (the tuner's candidates)."""
     from .classical import ClassicalPolicy
 
     env, policy = _env_for(controller, scenario, duration_s)
@@ -89,7 +90,7 @@ def run_episode(controller: str, scenario: Scenario, seed: int, duration_s: floa
     u = env.unwrapped
     if policy is None and controller not in ("passive", "mr_off"):
         name, _, option = controller.partition("@")
-        policy = ClassicalPolicy(env, name, velocities="true" if option == "true" else "estimated")
+        policy = ClassicalPolicy(env, name, gains=gains, velocities="true" if option == "true" else "estimated")
     elif hasattr(policy, "bind"):
         policy.bind(env)
     n_cars = u.simulator.scenario.n_cars

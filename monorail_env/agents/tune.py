@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -44,33 +43,15 @@ def tunable_keys(gains: GainSet) -> list[tuple[str, str]]:
             if k.startswith("c") or k == "gain" or k.endswith("_m")]
 
 
-def score_gains(law: str, gains: GainSet, scenario: Scenario, seeds: list[int], duration_s: float,
-                gains_path: Path) -> dict[str, float | bool]:
-    """Mean lateral and vertical Sperling, worst D2 and any termination of ``law`` with ``gains``."""
-    path = gains_path.parent / f".tune_{os.getpid()}.yaml"
-    data = load_gains(gains_path)
-    data[law] = gains
-    path.write_text(yaml.safe_dump(data))
-    previous = os.environ.get("MONORAIL_GAINS_FILE")
-    try:
-        os.environ["MONORAIL_GAINS_FILE"] = str(path)
-        flat = [r for s in seeds for r in run_episode(law, scenario, s, duration_s)["rows"]]
-    finally:
-        if previous is None:
-            os.environ.pop("MONORAIL_GAINS_FILE", None)
-        else:
-            os.environ["MONORAIL_GAINS_FILE"] = previous
-        path.unlink(missing_ok=True)
+def score_gains(controller: str, scenario: Scenario, seeds: list[int], duration_s: float,
+                gains: GainSet | None = None) -> dict[str, float | bool]:
+    """Mean lateral and vertical Sperling, worst D2 and any termination of ``controller`` (a law
+    with ``gains``, or passive) over ``seeds``."""
+    flat = [r for s in seeds for r in run_episode(controller, scenario, s, duration_s, gains=gains)["rows"]]
     return {"sperling_lateral": float(np.mean([r["sperling_lateral"] for r in flat])),
             "sperling_vertical": float(np.mean([r["sperling_vertical"] for r in flat])),
             "d2_max": float(max(r["d2_max"] for r in flat)),
             "terminated": any(r["terminated"] for r in flat)}
-
-
-def _passive(scenario: Scenario, seeds: list[int], duration_s: float) -> dict[str, float]:
-    flat = [r for s in seeds for r in run_episode("passive", scenario, s, duration_s)["rows"]]
-    return {"sperling_vertical": float(np.mean([r["sperling_vertical"] for r in flat])),
-            "d2_max": float(max(r["d2_max"] for r in flat))}
 
 
 def _rank(df: pd.DataFrame, passive: dict[str, float], objective: str) -> pd.DataFrame:
@@ -96,14 +77,14 @@ def tune(law: str, scenario: Scenario, seeds: list[int], duration_s: float, fact
     """Grid search: every combination of the tunable gains scaled by ``factors``, best first."""
     start = load_gains(gains_path)[law]
     keys = tunable_keys(start)
-    passive = _passive(scenario, seeds, duration_s)
+    passive = score_gains("passive", scenario, seeds, duration_s)
     rows = []
     combos = list(itertools.product(factors, repeat=len(keys)))
     for combo in tqdm(combos, desc=f"tune {law}: grid", disable=not progress):
         gains = {g: dict(start[g]) for g in start}
         for (g, k), f in zip(keys, combo, strict=True):
             gains[g][k] = start[g][k] * f
-        rows.append(_row(gains, keys, score_gains(law, gains, scenario, seeds, duration_s, gains_path)))
+        rows.append(_row(gains, keys, score_gains(law, scenario, seeds, duration_s, gains)))
     return _rank(pd.DataFrame(rows), passive, objective)
 
 
@@ -117,8 +98,8 @@ def coordinate_search(law: str, scenario: Scenario, seeds: list[int], duration_s
         raise ValueError(f"shift_m = {shift_m!r}: must be > 0 m")
     current = load_gains(gains_path)[law]
     keys = tunable_keys(current)
-    passive = _passive(scenario, seeds, duration_s)
-    rows = [_row(current, keys, score_gains(law, current, scenario, seeds, duration_s, gains_path))]
+    passive = score_gains("passive", scenario, seeds, duration_s)
+    rows = [_row(current, keys, score_gains(law, scenario, seeds, duration_s, current))]
     best = _rank(pd.DataFrame(rows), passive, objective).iloc[0]
     best_score = best["score"] if best["admissible"] else math.inf
     bar = tqdm(total=iterations, desc=f"tune {law}: coordinate", disable=not progress)
@@ -128,7 +109,7 @@ def coordinate_search(law: str, scenario: Scenario, seeds: list[int], duration_s
             for sign in (1, -1):
                 cand = {gg: dict(current[gg]) for gg in current}
                 cand[g][k] = current[g][k] + sign * shift_m if k.endswith("_m") else current[g][k] * step**sign
-                round_rows.append(_row(cand, keys, score_gains(law, cand, scenario, seeds, duration_s, gains_path)))
+                round_rows.append(_row(cand, keys, score_gains(law, scenario, seeds, duration_s, cand)))
         rows += round_rows
         top = _rank(pd.DataFrame(round_rows), passive, objective).iloc[0]
         if top["admissible"] and top["score"] < best_score:

@@ -92,13 +92,11 @@ def test_modal_skyhook_shares_follow_each_mode(env):
     vert = np.array(["vertical" in n for n in names])
     yaw = np.zeros((1, 3, 2))
     yaw[0, 0, 1], yaw[0, 2, 1] = 0.1, -0.1  # front floor point moves left, rear right
-    policy._floor_vel, policy._roll = yaw, np.zeros(1)
-    f = policy._modal_skyhook_shares()
+    f = policy._modal_skyhook_shares(yaw, np.zeros(1))
     np.testing.assert_allclose(f[lat_front], -1e4 * 0.1)
     np.testing.assert_allclose(f[lat_rear], +1e4 * 0.1)
     np.testing.assert_allclose(f[vert], 0.0)
-    policy._floor_vel, policy._roll = np.zeros((1, 3, 2)), np.array([0.05])
-    f = policy._modal_skyhook_shares()
+    f = policy._modal_skyhook_shares(np.zeros((1, 3, 2)), np.array([0.05]))
     np.testing.assert_allclose(f[vert], -2e4 * policy._side_y[vert] * 0.05)
     np.testing.assert_allclose(f[lat_front | lat_rear], -1e4 * 1.0 * 0.05)  # roll through the lever
     assert set(np.sign(policy._side_y[vert])) == {-1.0, 1.0}  # dampers on both sides: opposite roll shares

@@ -12,9 +12,17 @@ from monorail_env.agents.evaluate import Scenario
 from monorail_env.agents.tune import coordinate_search, main, tunable_keys, tune
 
 
-def test_tune_scores_each_combination(tmp_path):
+@pytest.fixture
+def private_gains(tmp_path, monkeypatch):
+    """A copy of the gains file that the run reads and may overwrite (``$MONORAIL_GAINS_FILE``)."""
     path = tmp_path / "controllers.yaml"
     shutil.copy(gains_file(), path)
+    monkeypatch.setenv("MONORAIL_GAINS_FILE", str(path))
+    return path
+
+
+def test_tune_scores_each_combination(private_gains):
+    path = private_gains
     df = tune("skyhook", Scenario("MonorailSingleCar-v0", 60.0, "A", "AW0"), [2_000_200], 2.0, (0.5, 1.0), path)
     assert len(df) == 2 ** 4  # c_sky and c_min, lateral and vertical, two factors each
     assert {"sperling_lateral", "sperling_vertical", "d2_max", "score", "admissible"} <= set(df.columns)
@@ -23,10 +31,8 @@ def test_tune_scores_each_combination(tmp_path):
     assert list(admissible["score"]) == sorted(admissible["score"])  # best first
 
 
-def test_tune_write_stores_the_best_gains(tmp_path, monkeypatch, capsys):
-    path = tmp_path / "controllers.yaml"
-    shutil.copy(gains_file(), path)
-    monkeypatch.setenv("MONORAIL_GAINS_FILE", str(path))
+def test_tune_write_stores_the_best_gains(private_gains, capsys):
+    path = private_gains
     before = load_gains(path)["add"]
     assert main(["--law", "add", "--env", "MonorailSingleCar-v0", "--speed-kmh", "60", "--track-class", "A",
                  "--seeds", "1", "--duration-s", "2", "--factors", "1.0,2.0", "--write"]) == 0
@@ -37,9 +43,8 @@ def test_tune_write_stores_the_best_gains(tmp_path, monkeypatch, capsys):
             assert after[group][key] in (before[group][key], 2 * before[group][key])
 
 
-def test_coordinate_search_moves_one_gain_at_a_time(tmp_path):
-    path = tmp_path / "controllers.yaml"
-    shutil.copy(gains_file(), path)
+def test_coordinate_search_moves_one_gain_at_a_time(private_gains):
+    path = private_gains
     start = load_gains(path)["modal_skyhook"]
     keys = tunable_keys(start)
     assert ("lateral", "sway_point_below_floor_m") in keys and ("vertical", "c_roll") in keys
@@ -58,10 +63,8 @@ def test_coordinate_search_moves_one_gain_at_a_time(tmp_path):
     assert (df["score"] == df["sperling_lateral"]).all()  # the default objective of the coordinate search
 
 
-def test_tune_cli_coordinate_search_writes_admissible_gains(tmp_path, monkeypatch, capsys):
-    path = tmp_path / "controllers.yaml"
-    shutil.copy(gains_file(), path)
-    monkeypatch.setenv("MONORAIL_GAINS_FILE", str(path))
+def test_tune_cli_coordinate_search_writes_admissible_gains(private_gains, capsys):
+    path = private_gains
     before = load_gains(path)["skyhook"]
     assert main(["--law", "skyhook", "--env", "MonorailSingleCar-v0", "--speed-kmh", "60", "--track-class", "A",
                  "--seeds", "1", "--duration-s", "2", "--search", "coordinate", "--iterations", "1",
