@@ -5,6 +5,13 @@ strings, nothing heavy is imported), so ``gymnasium.make("monorail_env:MonorailT
 from a fresh interpreter.
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from .envs import register_envs as _register_envs
+
+try:
+    __version__ = version("monorail-env")
+except PackageNotFoundError:  # imported from a source tree that was never installed
+    __version__ = "0+unknown"
 
 _register_envs()

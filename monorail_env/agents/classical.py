@@ -26,6 +26,7 @@ import numpy as np
 import yaml
 
 from ..physics import kernel as K
+from ..resources import packaged_gains_file
 from . import laws
 
 #: Env kwargs a classical policy needs (merged into whatever else the scenario sets).
@@ -57,7 +58,7 @@ def gains_file() -> Path:
     """The gains file: ``$MONORAIL_GAINS_FILE`` if set (e.g. per-scenario gains that ``monorail tune --write``
     stored there), else agents/controllers.yaml."""
     override = os.environ.get("MONORAIL_GAINS_FILE")
-    return Path(override) if override else Path(__file__).resolve().parents[2] / "agents" / "controllers.yaml"
+    return Path(override) if override else packaged_gains_file()
 
 
 def load_gains(path: str | Path | None = None) -> dict[str, dict[str, dict[str, float]]]:

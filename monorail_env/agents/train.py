@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ..resources import packaged_hyperparams
+
 ALGOS = ("ppo", "sac")
 #: Seeds of the evaluation episodes start here: never used for training (held out).
 EVAL_SEED_OFFSET = 1_000_000
@@ -34,7 +36,7 @@ NON_ALGO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "
 
 
 def hyperparams_dir() -> Path:
-    return Path(__file__).resolve().parents[2] / "agents" / "hyperparams"
+    return packaged_hyperparams()
 
 
 def _safe_eval(text: str) -> Any:

@@ -1,4 +1,4 @@
-"""Load vehicle and scenario configuration from the YAML files in ``configs/``."""
+"""Load vehicle and scenario configuration from the shipped YAML files (package data ``configs/``)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ from typing import Any
 
 import yaml
 
-from .schema import ScenarioConfig, VehicleConfig
+from ..resources import packaged_configs
+from .schema import DEFAULT_VEHICLE, ScenarioConfig, VehicleConfig
 from .validation import ConfigError, from_dict, to_dict
 
 #: Environment variable that points the loader at another folder of YAML files.
 CONFIG_DIR_ENV = "MONORAIL_CONFIG_DIR"
-DEFAULT_VEHICLE = "chongqing_line3"
 
 
 def config_dir() -> Path:
@@ -22,7 +22,7 @@ def config_dir() -> Path:
     override = os.environ.get(CONFIG_DIR_ENV)
     if override:
         return Path(override)
-    return Path(__file__).resolve().parents[2] / "configs"
+    return packaged_configs()
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
@@ -71,7 +71,7 @@ def load_vehicle(
     name_or_path: str | os.PathLike[str] = DEFAULT_VEHICLE, overrides: Mapping[str, Any] | None = None
 ) -> VehicleConfig:
     """Vehicle parameters from ``configs/vehicle/<name>.yaml`` (or a path), with nested overrides."""
-    data = _read_yaml(_resolve(name_or_path, "vehicle"))
+    data = read_config("vehicle", name_or_path, "vehicle")
     if overrides:
         data = deep_update(data, overrides)
     return from_dict(VehicleConfig, data, "vehicle")

@@ -22,6 +22,8 @@ MIN_CURVE_RADIUS_M = 50.0
 MAX_SIM_DT_S = 0.00125
 #: Trains longer than this are outside what the model was built for (Line 3 runs 4-8 cars).
 MAX_CARS = 8
+#: The shipped vehicle file that scenarios use unless they name another one.
+DEFAULT_VEHICLE = "chongqing_line3"
 
 
 @dataclass(frozen=True)
@@ -142,8 +144,15 @@ class CouplerConfig:
     draft_gear_damping_Nspm: float = field(meta=non_negative())
     joint_translational_stiffness_Npm: float = field(meta=positive())
     joint_translational_damping_Nspm: float = field(meta=non_negative())
-    joint_rotational_stiffness_Nmprad: float = field(meta=non_negative())
-    joint_rotational_damping_Nmsprad: float = field(meta=non_negative())
+    #: Rubber-joint rotational stiffness, one number for every axis or [torsion (about the bar),
+    #: pitch (vertical bending), yaw (horizontal bending)], at each end of the bar.
+    joint_rotational_stiffness_Nmprad: float | tuple[float, float, float] = field(meta=non_negative())
+    joint_rotational_damping_Nmsprad: float | tuple[float, float, float] = field(meta=non_negative())
+
+    def per_axis(self, name: str) -> tuple[float, float, float]:
+        """A rotational joint value as (torsion, pitch, yaw)."""
+        value = getattr(self, name)
+        return tuple(value) if isinstance(value, tuple) else (value, value, value)
 
     def check(self, path: str) -> None:
         if self.knee_deflection_m <= self.clearance_m:
@@ -266,6 +275,8 @@ class ScenarioConfig:
     """What to run: train length, speed, load, track, irregularity and the integration settings."""
 
     n_cars: int = field(4, meta=bounded(1, MAX_CARS))
+    #: The vehicle: a file name in the shipped ``configs/vehicle/`` (without ``.yaml``) or a YAML path.
+    vehicle: str = field(DEFAULT_VEHICLE)
     speed_kmh: float = field(80.0, meta=bounded(0.0, MAX_SPEED_KMH))
     load_case: str = field("AW0", meta={"choices": set(LOAD_CASES)})
     sim_dt_s: float = field(0.001, meta=bounded(0.0, MAX_SIM_DT_S, lo_open=True))

@@ -20,7 +20,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from ..config import ISO_CLASSES, LOAD_CASES, ConfigError, ScenarioConfig, load_scenario, load_vehicle, read_config
-from ..config.schema import MAX_CARS
+from ..config.schema import DEFAULT_VEHICLE, MAX_CARS
 from ..config.schema import MAX_SIM_DT_S as SCHEMA_MAX_SIM_DT_S
 from ..metrics.safety import OVERTURNING_LIMIT
 from ..metrics.sperling import (
@@ -58,7 +58,7 @@ REWARD_TERMS = ("reward_comfort_vertical", "reward_comfort_lateral", "reward_d2"
 #: Settings that ``reset(options=...)`` may change (they persist for later resets).
 RESET_OPTIONS = ("n_cars", "speed_kmh", "track_class", "irregularity", "irregularity_seed", "load_case",
                  "ctrl_dt", "sim_dt", "episode_duration", "track", "controlled_dampers", "action_mode",
-                 "vehicle_overrides")
+                 "vehicle", "vehicle_overrides")
 #: Largest rendered frame (the MJCF's offscreen buffer, pixels).
 MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 720
 #: Rendering: clip planes (m), beam drawn in segments of this length (m) this far beyond the
@@ -253,7 +253,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | track | "straight_3km" | a track in configs/track/ ("straight_3km", "curve_r100") or a YAML path |
     | action_mode | "force" | "force", "current" or "passive" |
     | controlled_dampers | "all" | "all", "lateral", "vertical" or a list of damper names |
-    | vehicle_overrides | None | nested overrides of configs/vehicle/chongqing_line3.yaml |
+    | vehicle | "chongqing_line3" | a vehicle in configs/vehicle/ or a YAML path |
+    | vehicle_overrides | None | nested overrides of that vehicle file |
     | comfort_weight_vertical, comfort_weight_lateral | 1.0, 1.0 | reward weights |
     | d2_weight, d2_threshold | 1.0, 0.6 | D2 penalty weight and where it starts |
     | energy_weight | 0.0 | dissipated-power penalty weight |
@@ -297,6 +298,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         track: str = "straight_3km",
         irregularity: Mapping[str, Any] | None = None,
         irregularity_seed: int | None = None,
+        vehicle: str | os.PathLike[str] = DEFAULT_VEHICLE,
         vehicle_overrides: Mapping[str, Any] | None = None,
         comfort_weight_vertical: float = 1.0,
         comfort_weight_lateral: float = 1.0,
@@ -319,7 +321,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             self, n_cars=n_cars, speed_kmh=speed_kmh, track_class=track_class, load_case=load_case,
             ctrl_dt=ctrl_dt, sim_dt=sim_dt, episode_duration=episode_duration, action_mode=action_mode,
             controlled_dampers=controlled_dampers, track=track, irregularity=irregularity,
-            irregularity_seed=irregularity_seed, vehicle_overrides=vehicle_overrides,
+            irregularity_seed=irregularity_seed, vehicle=vehicle, vehicle_overrides=vehicle_overrides,
             comfort_weight_vertical=comfort_weight_vertical, comfort_weight_lateral=comfort_weight_lateral,
             d2_weight=d2_weight, d2_threshold=d2_threshold, energy_weight=energy_weight,
             termination_penalty=termination_penalty, terminate_on_liftoff=terminate_on_liftoff,
@@ -368,7 +370,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             "ctrl_dt": ctrl_dt, "sim_dt": sim_dt, "episode_duration": episode_duration,
             "action_mode": action_mode, "controlled_dampers": controlled_dampers, "track": track,
             "irregularity": irregularity, "irregularity_seed": irregularity_seed,
-            "vehicle_overrides": vehicle_overrides,
+            "vehicle": vehicle, "vehicle_overrides": vehicle_overrides,
         }))
         self._reset_episode_state()
 
@@ -412,6 +414,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         seed = cfg["irregularity_seed"]
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0):
             raise ValueError(f"irregularity_seed = {seed!r}: must be None or an integer >= 0")
+        if not isinstance(cfg["vehicle"], str | os.PathLike):
+            raise ValueError(f"vehicle = {cfg['vehicle']!r}: expected the name of a shipped vehicle file "
+                             f"(e.g. {DEFAULT_VEHICLE!r}) or a .yaml path")
+        out["vehicle"] = os.fspath(cfg["vehicle"])
         for key in ("irregularity", "vehicle_overrides"):
             if cfg[key] is not None and not isinstance(cfg[key], Mapping):
                 raise ValueError(f"{key} = {cfg[key]!r}: expected None or a mapping of config keys")
@@ -432,6 +438,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             "sim_dt_s": cfg["sim_dt"], "duration_s": cfg["episode_duration"],
             "record_rate_hz": 1.0 / cfg["sim_dt"], "seed": 0,
             "track": self._track_cache[os.fspath(cfg["track"])], "irregularity": irregularity,
+            "vehicle": cfg["vehicle"],
         }
         try:
             return load_scenario(None, overrides=overrides)
@@ -442,12 +449,14 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         """Build (or reuse) the simulator for ``cfg`` and set up the spaces and index tables."""
         scenario = self._scenario(cfg)
         key = (cfg["n_cars"], cfg["load_case"], os.fspath(cfg["track"]), cfg["sim_dt"],
-               scenario.irregularity.sample_spacing_m, repr(cfg["vehicle_overrides"]), self.render_mode is not None)
+               scenario.irregularity.sample_spacing_m, cfg["vehicle"], repr(cfg["vehicle_overrides"]),
+               self.render_mode is not None)
         if self._sim is None or key != self._sim_key:
             try:
-                vehicle = load_vehicle(overrides=cfg["vehicle_overrides"])
+                vehicle = load_vehicle(cfg["vehicle"], overrides=cfg["vehicle_overrides"])
             except ConfigError as exc:
-                raise ValueError(f"vehicle_overrides = {cfg['vehicle_overrides']!r}: {exc}") from exc
+                raise ValueError(f"vehicle = {cfg['vehicle']!r}, vehicle_overrides = "
+                                 f"{cfg['vehicle_overrides']!r}: {exc}") from exc
             self._close_renderer()
             self._sim = None
             try:

@@ -224,8 +224,9 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
 
     coupler_front = []
     kt, ct = cp.joint_translational_stiffness_Npm, cp.joint_translational_damping_Nspm
-    krot = (cp.joint_rotational_stiffness_Nmprad,) * 3
-    crot = (cp.joint_rotational_damping_Nmsprad,) * 3
+    # the bar's frame: x along the bar (torsion), y pitch (vertical bending), z yaw (horizontal bending)
+    krot = cp.per_axis("joint_rotational_stiffness_Nmprad")
+    crot = cp.per_axis("joint_rotational_damping_Nmsprad")
     for c in layout.couplers:
         bar = body(c.name)
         half = c.length_m / 2

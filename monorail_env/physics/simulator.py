@@ -61,7 +61,7 @@ class TrainSimulator:
     def __init__(self, scenario: ScenarioConfig | None = None, vehicle: VehicleConfig | None = None,
                  visual: bool = False, ride_sensors: bool = True):
         self.scenario = scenario if scenario is not None else load_scenario()
-        self.vehicle = vehicle if vehicle is not None else load_vehicle()
+        self.vehicle = vehicle if vehicle is not None else load_vehicle(self.scenario.vehicle)
         sc = self.scenario
         self.ride_sensors = ride_sensors
         self.layout = build_layout(self.vehicle, sc.n_cars, sc.load_case, sc.track.beam_width_m)

@@ -63,7 +63,8 @@ def reproduce(out: Path, plan: ReproductionPlan, workers: int, progress: bool = 
     t0 = time.perf_counter()
     results = run_plan(plan, workers, progress)
     start = plan.start_position_m(plan.curve_scenario)
-    calibration = calibrate_curve_speed(paper_claims()["claims"]["C9"]["single"], plan.curve_scenario, start)
+    calibration = calibrate_curve_speed(paper_claims()["claims"]["C9"]["single"], plan.curve_scenario, start,
+                                        vehicle=plan.vehicle)
     straight = straight_frame(results)
     sperling = sperling_table(straight)
     overturning = overturning_table(results)
@@ -99,14 +100,16 @@ def reproduce(out: Path, plan: ReproductionPlan, workers: int, progress: bool = 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="monorail reproduce", description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="2 seeds, 15 s runs, no sensitivity variants")
+    parser.add_argument("--quick", action="store_true", help="3 seeds, 20 s runs, no sensitivity variants")
+    parser.add_argument("--vehicle", default=None,
+                        help="vehicle file: a name in configs/vehicle/ or a .yaml path (default: the scenarios')")
     parser.add_argument("--out", default="runs/reproduce", help="output folder (default runs/reproduce)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
     if args.workers < 1:
         parser.error(f"--workers = {args.workers}: must be >= 1")
-    plan = ReproductionPlan.quick() if args.quick else ReproductionPlan()
+    plan = ReproductionPlan.quick(vehicle=args.vehicle) if args.quick else ReproductionPlan(vehicle=args.vehicle)
     files = reproduce(Path(args.out), plan, args.workers, progress=not args.no_progress)
     claims = (files["claims.csv"]).read_text().splitlines()[1:]
     print(f"wrote {len(files)} files to {args.out}")

@@ -42,6 +42,9 @@ class StraightJob:
     scenario: str
     vehicle_overrides: dict[str, Any] = field(default_factory=dict)
     psd: bool = False
+    #: A vehicle file (name or path) instead of the scenario's; None keeps the scenario's.
+    vehicle: str | None = None
+    scenario_overrides: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -54,19 +57,21 @@ class CurveJob:
     scenario: str
     vehicle_overrides: dict[str, Any] = field(default_factory=dict)
     scenario_overrides: dict[str, Any] = field(default_factory=dict)
+    vehicle: str | None = None
 
 
-def _simulator(scenario: str, overrides: dict[str, Any], vehicle_overrides: dict[str, Any]) -> TrainSimulator:
-    sc = load_scenario(scenario, overrides=overrides)
-    return TrainSimulator(sc, load_vehicle(overrides=vehicle_overrides or None))
+def _simulator(scenario: str, overrides: dict[str, Any], vehicle: str | None,
+               vehicle_overrides: dict[str, Any]) -> TrainSimulator:
+    sc = load_scenario(scenario, overrides=overrides if vehicle is None else {**overrides, "vehicle": vehicle})
+    return TrainSimulator(sc, load_vehicle(sc.vehicle, overrides=vehicle_overrides or None))
 
 
 def run_straight(job: StraightJob) -> dict[str, Any]:
     """Sperling (centre floor, both directions), r.m.s. and, at the PSD speed, the Fig. 9 spectra."""
-    sim = _simulator(job.scenario, {
+    sim = _simulator(job.scenario, deep_update({
         "n_cars": job.n_cars, "speed_kmh": job.speed_kmh, "seed": job.seed, "duration_s": job.duration_s,
         "start_position_m": job.start_position_m,
-    }, job.vehicle_overrides)
+    }, job.scenario_overrides), job.vehicle, job.vehicle_overrides)
     run = sim.run(progress=False)
     fs = float(sim.scenario.record_rate_hz)
     cars = []
@@ -93,7 +98,7 @@ def run_curve(job: CurveJob) -> dict[str, Any]:
     sim = _simulator(job.scenario, deep_update({
         "n_cars": job.n_cars, "speed_kmh": job.speed_kmh, "seed": job.seed,
         "start_position_m": job.start_position_m,
-    }, job.scenario_overrides), job.vehicle_overrides)
+    }, job.scenario_overrides), job.vehicle, job.vehicle_overrides)
     head_length = sim.layout.cars[0].length_m
     usable = sim.alignment.length_m - sim.start_s_m - head_length / 2 - 10.0
     duration = usable / sim.scenario.speed_mps - sim.settle_time_s
@@ -120,28 +125,29 @@ def run_curve(job: CurveJob) -> dict[str, Any]:
             "radius_m": sim.scenario.track.radius_m}
 
 
-def single_car_curve_d(speed_kmh: float, scenario: str, start_position_m: float) -> tuple[float, float]:
+def single_car_curve_d(speed_kmh: float, scenario: str, start_position_m: float,
+                       vehicle: str | None = None) -> tuple[float, float]:
     """(D1, D2) maxima of the single car through the curve on a smooth beam."""
     res = run_curve(CurveJob("single", 1, speed_kmh, 0, start_position_m, scenario,
-                             scenario_overrides={"irregularity": {"psd": "none"}}))
+                             scenario_overrides={"irregularity": {"psd": "none"}}, vehicle=vehicle))
     return res["cars"][0]["D1"], res["cars"][0]["D2"]
 
 
 def calibrate_curve_speed(target_d1: float, scenario: str, start_position_m: float,
-                          hi_kmh: float = 80.0, iterations: int = 7) -> dict[str, float]:
+                          hi_kmh: float = 80.0, iterations: int = 7, vehicle: str | None = None) -> dict[str, float]:
     """Bisection for the speed at which the single car's D1 reaches ``target_d1`` (D1 rises with speed
     above the balance speed); returns the speed, the unbalanced lateral acceleration and D2 there."""
     sc = load_scenario(scenario)
     lo_kmh = sc.speed_kmh  # the stated curve speed, above the balance speed
     for _ in range(iterations):
         mid = 0.5 * (lo_kmh + hi_kmh)
-        d1, _ = single_car_curve_d(mid, scenario, start_position_m)
+        d1, _ = single_car_curve_d(mid, scenario, start_position_m, vehicle)
         if d1 < target_d1:
             lo_kmh = mid
         else:
             hi_kmh = mid
     speed = 0.5 * (lo_kmh + hi_kmh)
-    d1, d2 = single_car_curve_d(speed, scenario, start_position_m)
+    d1, d2 = single_car_curve_d(speed, scenario, start_position_m, vehicle)
     v = speed / 3.6
     theta = sc.track.cant_rad
     unbalanced = v**2 / sc.track.radius_m * np.cos(theta) - 9.81 * np.sin(theta)

@@ -28,15 +28,17 @@ class ReproductionPlan:
     straight_scenario: str = "paper_straight"
     curve_scenario: str = "paper_curve"
     sensitivity: bool = True
+    #: A vehicle file (shipped name or path) for every job; None: the scenarios' own vehicle.
+    vehicle: str | None = None
 
     @classmethod
-    def quick(cls) -> ReproductionPlan:
-        return cls(seeds=(0, 1, 2), duration_s=20.0, curve_seeds=(0,), sensitivity=False)
+    def quick(cls, **changes: Any) -> ReproductionPlan:
+        return cls(**{"seeds": (0, 1, 2), "duration_s": 20.0, "curve_seeds": (0,), "sensitivity": False, **changes})
 
     def start_position_m(self, scenario: str) -> float:
         """Both models start where the four-car train's head car starts: the same beam under them."""
-        sc = load_scenario(scenario)
-        layout = build_layout(load_vehicle(), 4, sc.load_case, sc.track.beam_width_m)
+        sc = load_scenario(scenario, overrides=None if self.vehicle is None else {"vehicle": self.vehicle})
+        layout = build_layout(load_vehicle(sc.vehicle), 4, sc.load_case, sc.track.beam_width_m)
         tail = layout.cars[-1]
         return tail.s_offset_m + tail.length_m / 2 + 5.0
 
@@ -50,14 +52,15 @@ class ReproductionPlan:
             for v in self.speeds_kmh:
                 for seed in self.seeds:
                     out.append(StraightJob(model, n, v, seed, self.duration_s, start, self.straight_scenario,
-                                           psd=(v == self.psd_speed_kmh)))
+                                           psd=(v == self.psd_speed_kmh), vehicle=self.vehicle))
         if self.sensitivity:
             for name, overrides in SENSITIVITY_VARIANTS.items():
                 for seed in self.seeds:
                     out.append(StraightJob(f"train:{name}", 4, self.psd_speed_kmh, seed, self.duration_s, start,
-                                           self.straight_scenario, overrides))
+                                           self.straight_scenario, overrides, vehicle=self.vehicle))
         curve_start = self.start_position_m(self.curve_scenario)
         for model, n in (("single", 1), ("train", 4)):
             for seed in self.curve_seeds:
-                out.append(CurveJob(model, n, self.curve_speed_kmh(), seed, curve_start, self.curve_scenario))
+                out.append(CurveJob(model, n, self.curve_speed_kmh(), seed, curve_start, self.curve_scenario,
+                                    vehicle=self.vehicle))
         return out

@@ -12,6 +12,7 @@ import monorail_env  # noqa: F401
 from monorail_env.agents.train import SB3Policy, _safe_eval, load_hyperparams, train
 
 
+@pytest.mark.slow
 def test_ppo_trains_saves_and_reloads(tmp_path):
     out = tmp_path / "ppo"
     info = train("ppo", "MonorailSingleCar-v0", out, timesteps=2048, seed=3, n_envs=1, eval_freq=1024,

@@ -75,5 +75,7 @@ def test_missing_required_key_is_named():
 
 
 def test_missing_config_file_is_reported():
-    with pytest.raises(ConfigError, match="does not exist"):
+    with pytest.raises(ConfigError, match=r"no such vehicle file .*no_such_vehicle\.yaml.*known: \['chongqing_line3'"):
         load_vehicle("no_such_vehicle")
+    with pytest.raises(ConfigError, match=r"no such vehicle file .*missing\.yaml"):
+        load_vehicle("/nonexistent/missing.yaml")

@@ -29,6 +29,7 @@ def test_pickle_round_trip_reproduces_the_env():
     assert wrapped.reset(seed=0)[0].shape == (9,)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_subproc_vec_env_spawn(env_id):
     fns = [functools.partial(gym.make, f"monorail_env:{env_id}", episode_duration=0.03)] * 2

@@ -38,6 +38,7 @@ def test_reimport_is_idempotent():
     assert {k: gym.spec(k) for k in ALL_IDS} == before
 
 
+@pytest.mark.slow
 def test_fresh_interpreter_makes_by_module_id_and_import_stays_light():
     code = r"""
 import importlib, json, sys, warnings
