@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = []
     for (axes, k), g in per_car.groupby(["axes", "k_Nmprad"]):
         g = g.sort_values("car_index")
-        dt = scan[(scan.axes == axes) & (scan.k_Nmprad == k)].sim_dt_s.max()
+        dt = scan.loc[(scan["axes"] == axes) & (scan["k_Nmprad"] == k), "sim_dt_s"].max()
         row = {"axes": axes, "k_Nmprad": k, "sim_dt_s": dt}
         for d in ("vertical", "lateral"):
             w = g[f"W_{d}"].to_numpy()

@@ -119,6 +119,55 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], s
                         wrapper_kwargs=wrapper[1] if wrapper else None)
 
 
+def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, **kwargs: Any):
+    """SB3's EvalCallback on the same held-out beams at every evaluation (the eval env is reseeded
+    first), which also appends each episode's Sperling indices and D2 maximum (means over the cars)
+    to ``curve_path`` (CSV): the learning curve in the field's units. It evaluates once before
+    training too, so the curve starts where the untrained policy starts."""
+    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    class HeldOutEvalCallback(EvalCallback):
+        def _on_training_start(self) -> None:
+            self._summaries: list[dict[str, Any]] = []
+            if self.model.get_vec_normalize_env() is not None:
+                sync_envs_normalization(self.training_env, self.eval_env)
+            self.eval_env.seed(eval_seed)
+            rewards, _ = evaluate_policy(self.model, self.eval_env, n_eval_episodes=self.n_eval_episodes,
+                                         deterministic=self.deterministic, return_episode_rewards=True,
+                                         callback=self._log_success_callback)
+            self._write(rewards)
+
+        def _on_step(self) -> bool:
+            due = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            if due:
+                self.eval_env.seed(eval_seed)
+                self._summaries = []
+            keep_going = super()._on_step()
+            if due:
+                self._write(self.evaluations_results[-1])
+            return keep_going
+
+        def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+            super()._log_success_callback(locals_, globals_)
+            if locals_["done"] and "episode_summary" in locals_["info"]:
+                self._summaries.append(locals_["info"]["episode_summary"])
+
+        def _write(self, rewards: list[float]) -> None:
+            import pandas as pd
+
+            rows = [{"timesteps": self.num_timesteps, "episode": i, "return": float(r),
+                     "sperling_lateral": float(np.mean(sm["sperling_lateral"])),
+                     "sperling_vertical": float(np.mean(sm["sperling_vertical"])),
+                     "d2_max": float(np.max(sm["d2_max"]))}
+                    for i, (r, sm) in enumerate(zip(rewards, self._summaries, strict=False))]
+            self._summaries = []
+            pd.DataFrame(rows).to_csv(curve_path, mode="a", header=not curve_path.exists(), index=False)
+
+    return HeldOutEvalCallback(eval_env, **kwargs)
+
+
 def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, seed: int = 0,
           conf_file: str | None = None, n_envs: int | None = None, eval_freq: int = 10_000,
           eval_episodes: int = 3, save_freq: int = 50_000, subproc: bool = False, progress: bool = True,
@@ -126,7 +175,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     """Train and save; returns the train_info record."""
     import stable_baselines3 as sb3
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -154,8 +203,9 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     model = cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tb"), **algo_kwargs)
     callbacks = [
-        EvalCallback(eval_env, n_eval_episodes=eval_episodes, eval_freq=max(1, eval_freq // n),
-                     best_model_save_path=str(stage), log_path=str(stage), deterministic=True, verbose=0),
+        held_out_eval_callback(eval_env, stage / "learning_curve.csv", seed + EVAL_SEED_OFFSET,
+                               n_eval_episodes=eval_episodes, eval_freq=max(1, eval_freq // n),
+                               best_model_save_path=str(stage), log_path=str(stage), deterministic=True, verbose=0),
         CheckpointCallback(save_freq=max(1, save_freq // n), save_path=str(out / "checkpoints"),
                            name_prefix=f"{algo}_{env_id}", save_vecnormalize=bool(normalize)),
     ]

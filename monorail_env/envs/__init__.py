@@ -31,6 +31,22 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
         "max_episode_steps": 500,
     },
 }
+
+#: What the v1 ids change against v0 (see the class docstring's Version History): an action whose
+#: zero is the passive damper, the sensors a controller acts on, comfort measured against a passive
+#: twin on the same beam (same optimum, far lower variance), class B beams. The TimeLimit is the
+#: env's own truncation at episode_duration, so lengthening an episode needs no second setting.
+V1_KWARGS: dict[str, Any] = {
+    "action_mode": "damping", "comfort_baseline": "passive_twin", "observe_damper_state": True,
+    "observe_velocity_estimate": True, "observe_angular_velocity": True, "observe_previous_action": True,
+}
+ENV_SPECS.update({
+    "MonorailTrain-v1": {"kwargs": {**V1_KWARGS, "track_class": "B"}, "max_episode_steps": None},
+    "MonorailSingleCar-v1": {"kwargs": {**V1_KWARGS, "track_class": "B", "n_cars": 1}, "max_episode_steps": None},
+    "MonorailCurve-v1": {"kwargs": {**V1_KWARGS, **ENV_SPECS["MonorailCurve-v0"]["kwargs"]}, "max_episode_steps": None},
+    "MonorailTrain-fast-v1": {"kwargs": {**V1_KWARGS, "track_class": "B",
+                                         **ENV_SPECS["MonorailTrain-fast-v0"]["kwargs"]}, "max_episode_steps": None},
+})
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 
 

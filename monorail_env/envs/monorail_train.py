@@ -50,7 +50,13 @@ REFERENCE_WEIGHTED_MS = REFERENCE_SPERLING ** (1.0 / SPERLING_FILTER_EXPONENT) /
 REFERENCE_DAMPER_VELOCITY_MPS = 0.1
 #: Dissipated power per controlled damper (W) that costs one unit of energy penalty.
 REFERENCE_DAMPER_POWER_W = 100.0
-ACTION_MODES = ("force", "current", "passive")
+ACTION_MODES = ("force", "current", "damping", "passive")
+#: What the comfort reward is measured against: nothing (the absolute weighted mean square), or a
+#: passive twin: the same train with passive dampers on the same beam, stepped alongside.
+COMFORT_BASELINES = ("none", "passive_twin")
+#: Damping mode: action +1 asks for this many times the passive damper's force (the MR damper's
+#: full-current force caps it); 8 reaches that cap at the dampers' usual 0.02-0.1 m/s.
+DAMPING_RATIO_MAX = 8.0
 DAMPER_GROUPS = ("all", "lateral", "vertical")
 #: Reward terms, in the order they appear in ``info`` (their correctly rounded sum is the reward).
 REWARD_TERMS = ("reward_comfort_vertical", "reward_comfort_lateral", "reward_d2", "reward_energy",
@@ -114,6 +120,12 @@ def _settling_diverged(cfg: Mapping[str, Any], exc: Exception) -> SimulationDive
     )
 
 
+def damping_ratio(action: np.ndarray) -> np.ndarray:
+    """Damping-mode command: the ratio to the passive damper's force. 0 is the passive damper, -1 the
+    MR damper's off state (ratio 0), +1 DAMPING_RATIO_MAX; linear below 0, geometric above."""
+    return np.where(action > 0.0, DAMPING_RATIO_MAX ** np.maximum(action, 0.0), 1.0 + np.minimum(action, 0.0))
+
+
 def d2_penalty(d2: float, threshold: float) -> float:
     """((D2 - threshold) / (0.8 - threshold))^2 above the threshold, else 0: smooth (C1), 1 at the
     0.8 limit, 4 at lift-off for threshold 0.6, so the agent feels D2 before it becomes unsafe."""
@@ -161,6 +173,15 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       active law (skyhook, LQR, ...) outputs; a command the damper cannot produce (pushing instead
       of resisting) gives ``F_min(v)``. Action 0 therefore means "MR damper off" (zero current), the softest setting;
       measured on the defaults it rides close to the passive dampers (Sperling within about 0.15).
+    * ``action_mode="damping"`` (the v1 default): the action sets how hard each damper resists
+      relative to the passive hydraulic damper it replaces. The damper is asked for ``r(a)`` times
+      the passive damper's force at its current velocity, ``r = 1 + a`` for ``a <= 0`` (0 is the
+      passive damper, -1 the MR damper's off state) and ``r = 8**a`` above (+1: eight times,
+      capped by the full-current force), and realises the feasible dissipative force closest to
+      that, ``min(max(r |F_passive(v)|, F_min(v)), F_max(v))`` opposite to v. The ratio passes the
+      20 ms lag (the coil's field); the force follows the velocity at once, as the hydraulic
+      damper's does, so an untrained policy (action 0) rides as the passive train does (measured:
+      Sperling within 0.05 %). ``info["commanded_damping_ratio"]`` holds ``r``.
     * ``action_mode="current"``: the action is the normalised coil current,
       ``I = (a + 1) / 2 * I_max`` (A, ``I_max`` = 2 A): -1 is off, 0 is half current, +1 is full.
     * ``action_mode="passive"``: the baseline; actions are validated and ignored, and every damper
@@ -182,7 +203,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       ``observe_previous_action``), ``speed`` (train mean, m/s, ``observe_speed``), and
       ``floor_velocity_estimate`` (m/s, ``observe_velocity_estimate``): the floor accelerations
       leaky-integrated at the physics rate (time constant 2 s), vertical then lateral per point, as a
-      semi-active controller would estimate absolute velocities from its accelerometers.
+      semi-active controller would estimate absolute velocities from its accelerometers;
+      ``angular_velocity`` (rad/s, ``observe_angular_velocity``): per car the roll, pitch and yaw
+      rates in the car-body frame, as rate gyros on the floor read them.
 
     ``observation_structure`` maps these names to their slices; ``observation_names`` names every
     element. Sensor noise (white, ``sensor_noise_std``) and a constant per-episode bias
@@ -201,6 +224,14 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       is ``-w * n_steps * mean_channels (W_c / 2.5)^6.67`` with W_c the episode's filter-form
       Sperling index of each channel, so it ranks runs exactly as the Sperling index does for one
       channel, and as the 6.67-power mean of the channels' indices (dominated by the worst) for many.
+    * ``comfort_baseline="passive_twin"`` (the v1 default): ``ms`` above is replaced by ``ms -
+      ms_twin``, the same quantity of a passive twin: the same train with passive dampers on the
+      same beam realisation, stepped alongside (its cost: a second simulation). The twin's term does
+      not depend on the actions, so the optimum is unchanged, but most of the beam-to-beam and
+      step-to-step variance of the comfort reward cancels (measured on class B: per-episode return
+      std 492 absolute against the 1354 return that separates passive from the modal skyhook;
+      docs/learning.md). A return above 0 means better than passive.
+      ``info["baseline_weighted_acceleration_ms"]`` holds the twin's ``ms``.
     * ``reward_d2 = -d2_weight * ((D2 - d2_threshold) / (0.8 - d2_threshold))^2`` for the worst
       bogie's current D2 above ``d2_threshold`` (0.6), else 0: 1 unit at the 0.8 limit, 4 at lift-off.
     * ``reward_energy = -energy_weight * sum(P) / (n_controlled * 100 W)``: the dissipated power of
@@ -251,7 +282,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | sim_dt | 0.001 | physics step (s), at most 0.00125 (the model diverges at 1.5 ms) |
     | episode_duration | 20.0 | s |
     | track | "straight_3km" | a track in configs/track/ ("straight_3km", "curve_r100") or a YAML path |
-    | action_mode | "force" | "force", "current" or "passive" |
+    | action_mode | "force" | "force", "current", "damping" or "passive" |
     | controlled_dampers | "all" | "all", "lateral", "vertical" or a list of damper names |
     | vehicle | "chongqing_line3" | a vehicle in configs/vehicle/ or a YAML path |
     | vehicle_overrides | None | nested overrides of that vehicle file |
@@ -261,7 +292,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | termination_penalty | 10.0 | cost per step left when the episode terminates early |
     | terminate_on_liftoff | True | end the episode when a stabilizing tyre lifts off |
     | sensor_noise_std, sensor_bias_std | 0.0 | a number, or (linear m/s^2, angular rad/s^2) |
-    | observe_damper_state, observe_previous_action, observe_speed, observe_velocity_estimate | False | extra channels |
+    | observe_damper_state, observe_previous_action, observe_speed | False | extra channels |
+    | observe_velocity_estimate, observe_angular_velocity | False | extra channels |
+    | comfort_baseline | "none" | "none" or "passive_twin": comfort measured against a passive twin |
     | render_mode | None | None or "rgb_array" (MUJOCO_GL=egl or osmesa when headless) |
     | width, height | 640, 360 | rendered frame size in pixels (at most 1280 x 720) |
 
@@ -278,7 +311,21 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     tyre lifts off within 2 s on class D and at once on class E; class A is the default. On
     MonorailCurve-v0 (class A) D2 peaks at about 0.45.
 
+    The v1 ids (``MonorailTrain-v1``, ``MonorailSingleCar-v1``, ``MonorailCurve-v1``,
+    ``MonorailTrain-fast-v1``) are the same scenarios with ``action_mode="damping"``,
+    ``comfort_baseline="passive_twin"``, every ``observe_*`` channel but speed on, class B beams
+    (the curve stays on class A) and no registered TimeLimit: the env truncates at
+    ``episode_duration`` itself, so a longer episode needs no ``max_episode_steps``.
+
     ## Version History
+    * v1: made for learning (docs/learning.md has the measurements behind each change). The action's
+      zero is the passive damper (damping mode) instead of the MR damper's off state, which rode
+      7.4 % worse laterally than passive, so an untrained policy starts at passive; the
+      observations include what a semi-active law acts on (damper velocity and stroke, floor
+      velocity estimates, rate gyros, the previous action); comfort is measured against a passive
+      twin on the same beam (same optimum; the per-episode comfort return at action 0 falls from
+      about -10 200 to about 0, so the return measures what the controller changes); class B
+      beams; truncation by the env at episode_duration instead of a registered TimeLimit.
     * v0: initial release.
     """
 
@@ -313,6 +360,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         observe_previous_action: bool = False,
         observe_speed: bool = False,
         observe_velocity_estimate: bool = False,
+        observe_angular_velocity: bool = False,
+        comfort_baseline: str = "none",
         render_mode: str | None = None,
         width: int = 640,
         height: int = 360,
@@ -328,6 +377,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             sensor_noise_std=sensor_noise_std, sensor_bias_std=sensor_bias_std,
             observe_damper_state=observe_damper_state, observe_previous_action=observe_previous_action,
             observe_speed=observe_speed, observe_velocity_estimate=observe_velocity_estimate,
+            observe_angular_velocity=observe_angular_velocity, comfort_baseline=comfort_baseline,
             render_mode=render_mode, width=width, height=height,
         )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -347,7 +397,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         for name, flag in (("terminate_on_liftoff", terminate_on_liftoff), ("observe_damper_state",
                            observe_damper_state), ("observe_previous_action", observe_previous_action),
                            ("observe_speed", observe_speed),
-                           ("observe_velocity_estimate", observe_velocity_estimate)):
+                           ("observe_velocity_estimate", observe_velocity_estimate),
+                           ("observe_angular_velocity", observe_angular_velocity)):
             if not isinstance(flag, bool | np.bool_):
                 raise ValueError(f"{name} = {flag!r}: expected True or False")
         self.terminate_on_liftoff = bool(terminate_on_liftoff)
@@ -355,6 +406,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.observe_previous_action = bool(observe_previous_action)
         self.observe_speed = bool(observe_speed)
         self.observe_velocity_estimate = bool(observe_velocity_estimate)
+        self.observe_angular_velocity = bool(observe_angular_velocity)
+        if comfort_baseline not in COMFORT_BASELINES:
+            raise ValueError(f"comfort_baseline = {comfort_baseline!r}: allowed values are {list(COMFORT_BASELINES)}")
+        self.comfort_baseline = comfort_baseline
+        self._twin: TrainSimulator | None = None
         self._noise_std_pair = _noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = _noise_pair("sensor_bias_std", sensor_bias_std)
 
@@ -459,8 +515,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                                  f"{cfg['vehicle_overrides']!r}: {exc}") from exc
             self._close_renderer()
             self._sim = None
+            self._twin = None
             try:
                 self._sim = TrainSimulator(scenario, vehicle, visual=self.render_mode is not None)
+                if self.comfort_baseline == "passive_twin":
+                    self._twin = TrainSimulator(scenario, vehicle)  # every damper passive (its default)
             except SimulationDiverged as exc:
                 raise _settling_diverged(cfg, exc) from exc
             self._sim_key = key
@@ -469,6 +528,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             # Speed and irregularity are read from the scenario at every reset; the model, the
             # layout and the beam alignment (what the key holds) are unchanged.
             self._sim.set_scenario(scenario)
+            if self._twin is not None:
+                self._twin.set_scenario(scenario)
         self._config = cfg
         sim = self._sim
         self.frame_skip = int(round(cfg["ctrl_dt"] / cfg["sim_dt"]))
@@ -518,7 +579,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         sim.set_damper_mode(all_idx, "passive")
         if mode != "passive":
             sim.set_damper_mode(self._ctrl_idx, mode)
-        sim.damper_command[:] = 0.0
+        sim.damper_command[:] = sim.damper_rest_command
         p = sim.tables.damp_f[self._ctrl_idx]
         v = REFERENCE_DAMPER_VELOCITY_MPS
         self._force_scale_N = p[:, K.DF_C0_ON] * v + p[:, K.DF_FC_MAX] * np.tanh(v / p[:, K.DF_V0])
@@ -541,6 +602,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if self.observe_velocity_estimate:
             parts.append(("floor_velocity_estimate", [f"car{c}_{p}_vel_{d}_mps" for c in range(n_cars) for p in POINTS
                                                       for d in ("vertical", "lateral")]))
+        if self.observe_angular_velocity:
+            parts.append(("angular_velocity", [f"car{c}_angvel_{a}_radps" for c in range(n_cars) for a in ANGULAR]))
         self.observation_structure: dict[str, slice] = {}
         self.observation_names: list[str] = []
         for name, labels in parts:
@@ -629,9 +692,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         fixed = self._config["irregularity_seed"]
         self._irregularity_seed = drawn if fixed is None else int(fixed)
         self._reset_episode_state()
-        sim.damper_command[:] = 0.0
         try:
-            sim.reset(seed=self._irregularity_seed)
+            sim.reset(seed=self._irregularity_seed)  # dampers at their rest command while settling
+            if self._twin is not None:
+                self._twin.reset(seed=self._irregularity_seed)
         except SimulationDiverged as exc:
             raise _settling_diverged(self._config, exc) from exc
         self._bias = self._bias_std * rng.standard_normal(self._n_acc) if self._bias_std.any() else self._bias * 0.0
@@ -673,11 +737,17 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         elif mode == "current":
             command = (a + 1.0) * 0.5 * self._max_current_A
             sim.damper_command[self._ctrl_idx] = command
+        elif mode == "damping":
+            command = damping_ratio(a)
+            sim.damper_command[self._ctrl_idx] = command
         self._step_count += 1
         steps_left = self._max_steps - self._step_count
         try:
             sim.step(self.frame_skip)
             ms = sim.take_weighted_acceleration_ms()
+            if self._twin is not None:
+                self._twin.step(self.frame_skip)
+                ms_base = self._twin.take_weighted_acceleration_ms()
             obs = self._observe()
             if not (np.isfinite(ms).all() and np.isfinite(obs).all()):
                 raise SimulationDiverged(f"a sensor reading became non-finite at t = {sim.time_s:.4f} s")
@@ -706,9 +776,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 truncated, info["truncation_reason"] = True, "end_of_track"
 
         ms_ref = REFERENCE_WEIGHTED_MS
+        excess = ms if self._twin is None else ms - ms_base
         terms = {
-            "reward_comfort_vertical": -self.comfort_weight_vertical * float(ms[:, :, 0].mean()) / ms_ref,
-            "reward_comfort_lateral": -self.comfort_weight_lateral * float(ms[:, :, 1].mean()) / ms_ref,
+            "reward_comfort_vertical": -self.comfort_weight_vertical * float(excess[:, :, 0].mean()) / ms_ref,
+            "reward_comfort_lateral": -self.comfort_weight_lateral * float(excess[:, :, 1].mean()) / ms_ref,
             "reward_d2": -self.d2_weight * d2_penalty(float(d2_b.max()), self.d2_threshold),
             "reward_energy": -self.energy_weight * float(power.sum()) / (len(power) * REFERENCE_DAMPER_POWER_W),
             "reward_termination": -self.termination_penalty * steps_left if terminated else 0.0,
@@ -717,11 +788,15 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         info = {**terms, **info, "time_s": sim.time_s, **self._motion(), "d1": d1, "d2": d2,
                 "realised_damper_force": damp[:, K.DO_FORCE].copy(), "damper_power": power.copy(),
                 "weighted_acceleration_ms": ms}
+        if self._twin is not None:
+            info["baseline_weighted_acceleration_ms"] = ms_base
         if mode == "force":
             info["commanded_damper_force"] = command.copy()
         elif mode == "current":
             info["commanded_damper_current"] = command.copy()
             info["damper_current"] = damp[:, K.DO_CURRENT].copy()
+        elif mode == "damping":
+            info["commanded_damping_ratio"] = command.copy()
         if terminated or truncated:
             info["episode_summary"] = self._episode_summary()
         return obs, reward, terminated, truncated, info
@@ -777,6 +852,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             obs[s["speed"]] = sim.outputs["car_out"][:, K.CO_V].mean()
         if self.observe_velocity_estimate:
             obs[s["floor_velocity_estimate"]] = sim.floor_velocity_estimate().ravel()
+        if self.observe_angular_velocity:
+            obs[s["angular_velocity"]] = sim.car_body_angular_velocity().ravel()
         return obs.copy()
 
     def _episode_summary(self) -> dict[str, list[float]]:
@@ -875,4 +952,5 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         """Release the renderer and the simulator (a later reset() rebuilds them)."""
         self._close_renderer()
         self._sim = None
+        self._twin = None
         self._sim_key = None

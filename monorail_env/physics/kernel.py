@@ -43,8 +43,10 @@ BO_NCOL = 6
 # damp_i: bodyA, dofA, bodyB, dofB, mode
 DI_A, DI_ADOF, DI_B, DI_BDOF, DI_MODE = 0, 1, 2, 3, 4
 #: Damper modes: the passive hydraulic damper; an MR damper commanded by force (the realised force
-#: is the feasible one closest to the lagged command); an MR damper commanded by coil current.
-MODE_PASSIVE, MODE_MR_FORCE, MODE_MR_CURRENT = 0, 1, 2
+#: is the feasible one closest to the lagged command); an MR damper commanded by coil current; an MR
+#: damper commanded by a damping ratio r to the passive damper (the realised force is the feasible
+#: one closest to r times the passive damper's force at this velocity; r = 1 is the passive damper).
+MODE_PASSIVE, MODE_MR_FORCE, MODE_MR_CURRENT, MODE_MR_DAMPING = 0, 1, 2, 3
 # damp_f: pA(3) pB(3) axis in A(3); passive: damping, blow-off force, post-blow-off ratio;
 # MR (Bingham, smooth sign): viscous c0 off/on (N s/m), yield force off/max (N), current scale I0 (A),
 # maximum current (A), smoothing velocity v0 (m/s), command lag time constant (s)
@@ -665,6 +667,14 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
                 current = min(max(state, 0.0), imax)
                 mag = mr_force_magnitude(v, current, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
                                          p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
+            elif mode == MODE_MR_DAMPING:
+                # the damping ratio is what lags (the coil's field); the force follows the velocity at
+                # once, as in the hydraulic damper, so r = 1 reproduces it wherever the MR can
+                f_max = mr_force_magnitude(v, imax, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
+                                           p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
+                want = max(state, 0.0) * abs(passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST]))
+                mag = min(max(want, f_min), f_max)
+                current = -1.0
             else:
                 # the feasible dissipative force closest to the command: opposite to v, between the
                 # off-state and the full-current force at this velocity

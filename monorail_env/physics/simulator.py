@@ -89,6 +89,8 @@ class TrainSimulator:
         self.gp = np.zeros(K.GP_NCOL)
         self.scratch = np.zeros(K.scratch_size(len(t.bogie_names)))
         self.damper_command_N = np.zeros(len(t.damp_names))
+        #: Each damper's command at rest (reset and settling): 1 for damping-ratio mode, else 0.
+        self.damper_rest_command = np.zeros(len(t.damp_names))
         self.outputs = K.empty_outputs(len(t.tyre_names), len(t.bush_names), len(t.damp_names), sc.n_cars)
         self._floor_points = floor_points(self.layout)
         self.sensor_sos = ride_filter_bank(1.0 / sc.sim_dt_s)
@@ -163,9 +165,10 @@ class TrainSimulator:
         mujoco.mj_resetData(m, d)
         surface = build_surface(sc.irregularity, float(self.alignment.s_m[-1]), seed, self.start_s_m)
         self.profiles[:] = surface.profiles
-        self.damper_command_N[:] = 0.0
         for arr in self.outputs.values():
             arr[:] = 0.0
+        self.damper_command_N[:] = self.damper_rest_command
+        self.outputs["damp_out"][:, K.DO_STATE] = self.damper_rest_command
         self.filter_state[:] = 0.0
         self.weighted_acc_accum[:] = 0.0
         self._set_global_parameters()
@@ -212,6 +215,12 @@ class TrainSimulator:
         """
         acc = self.weighted_acc_accum.reshape(self.scenario.n_cars, K.N_SENSOR_POINTS, K.N_FILTERS, K.ACC_NCOL)
         return acc[:, :, [K.F_SPERLING_VERTICAL, K.F_SPERLING_LATERAL], K.ACC_VELOCITY].copy()
+
+    def car_body_angular_velocity(self) -> np.ndarray:
+        """Car-body angular velocity (rad/s) in the body frame, (n_cars, [roll, pitch, yaw]): what a
+        rate gyro on the floor reads (a free joint's angular velocity is in its body's frame)."""
+        dof = self.tables.car_i[:, K.BI_DOF]
+        return self.data.qvel[dof[:, None] + np.arange(3, 6)].copy()
 
     def _set_global_parameters(self) -> None:
         sc, veh = self.scenario, self.vehicle
@@ -313,17 +322,20 @@ class TrainSimulator:
         return self._lin, self._ang
 
     # ------------------------------------------------------------------ dampers
-    DAMPER_MODES = {"passive": K.MODE_PASSIVE, "force": K.MODE_MR_FORCE, "current": K.MODE_MR_CURRENT}
+    DAMPER_MODES = {"passive": K.MODE_PASSIVE, "force": K.MODE_MR_FORCE, "current": K.MODE_MR_CURRENT,
+                    "damping": K.MODE_MR_DAMPING}
 
     @property
     def damper_names(self) -> list[str]:
         return list(self.tables.damp_names)
 
     def set_damper_mode(self, indices, mode: str) -> None:
-        """Put dampers under semi-active control: ``"force"`` or ``"current"`` commands, or ``"passive"``.
+        """Put dampers under semi-active control: ``"force"``, ``"current"`` or ``"damping"`` commands,
+        or ``"passive"``.
 
         Commands go into ``damper_command`` (N for force mode: the desired force on the car body
-        along the damper axis; A for current mode), one entry per damper, held between steps.
+        along the damper axis; A for current mode; the ratio to the passive damper's force for
+        damping mode, 1 at rest), one entry per damper, held between steps.
         """
         if mode not in self.DAMPER_MODES:
             raise ValueError(f"mode = {mode!r}: allowed values are {sorted(self.DAMPER_MODES)}")
@@ -332,7 +344,10 @@ class TrainSimulator:
         if idx.size and (idx.min() < 0 or idx.max() >= n):
             raise ValueError(f"damper indices {idx.tolist()}: must be in 0..{n - 1}")
         self.tables.damp_i[idx, K.DI_MODE] = self.DAMPER_MODES[mode]
-        self.outputs["damp_out"][idx, K.DO_STATE] = 0.0
+        rest = 1.0 if mode == "damping" else 0.0
+        self.damper_rest_command[idx] = rest
+        self.damper_command_N[idx] = rest
+        self.outputs["damp_out"][idx, K.DO_STATE] = rest
 
     @property
     def damper_command(self) -> np.ndarray:

@@ -10,8 +10,9 @@ import numpy as np
 
 import monorail_env  # noqa: F401 - registers the ids
 
-#: Every id the issue asks for, plus the fast variant.
-ALL_IDS = ("MonorailTrain-v0", "MonorailSingleCar-v0", "MonorailCurve-v0", "MonorailTrain-fast-v0")
+#: Every registered id: v0 and v1 of each scenario.
+ALL_IDS = ("MonorailTrain-v0", "MonorailSingleCar-v0", "MonorailCurve-v0", "MonorailTrain-fast-v0",
+           "MonorailTrain-v1", "MonorailSingleCar-v1", "MonorailCurve-v1", "MonorailTrain-fast-v1")
 
 
 def make(env_id: str = "MonorailSingleCar-v0", **kwargs) -> gym.Env:

@@ -29,18 +29,20 @@ def _run_episode(env: gym.Env, action: np.ndarray, seed: int = 0):
     return steps, terminated, truncated, info
 
 
-@pytest.mark.parametrize("env_id, mode", [(i, "force") for i in ALL_IDS] + [("MonorailTrain-v0", "passive")])
+@pytest.mark.parametrize("env_id, mode", [(i, None) for i in ALL_IDS] + [("MonorailTrain-v0", "passive")])
 def test_default_episode_runs_to_the_time_limit_without_termination(env_id, mode):
-    env = gym.make(env_id, action_mode=mode)  # with the registered TimeLimit
+    # each id's own action mode (v0 force, v1 damping) unless given; v0 with its registered TimeLimit
+    env = gym.make(env_id, **({} if mode is None else {"action_mode": mode}))
     n_act = env.action_space.shape[0]
     steps, terminated, truncated, info = _run_episode(env, np.zeros(n_act, dtype=np.float32))
     assert not terminated, info.get("termination_reason")
-    assert truncated and steps == env.spec.max_episode_steps and info["truncation_reason"] == "time_limit"
+    assert truncated and steps == env.unwrapped._max_steps and info["truncation_reason"] == "time_limit"
+    assert env.spec.max_episode_steps in (steps, None)
     summary = info["episode_summary"]
     n_cars = env.unwrapped.simulator.scenario.n_cars
     assert set(summary) == set(SUMMARY) and all(len(summary[k]) == n_cars for k in SUMMARY)
     assert all(isinstance(v, float) for k in SUMMARY for v in summary[k])
-    assert max(summary["d2_max"]) < 0.8  # class A keeps D2 under its limit
+    assert max(summary["d2_max"]) < 0.8  # classes A and B keep D2 under its limit
     assert all(0.0 < w < 4.0 for w in summary["sperling_vertical"] + summary["sperling_lateral"])
     assert info["time_s"] == pytest.approx(steps * env.unwrapped.dt)
 

@@ -15,7 +15,12 @@ def test_structure_slices_cover_the_observation(env_id):
     obs, _ = env.reset(seed=0)
     n_cars = env.simulator.scenario.n_cars
     sizes = {k: s.stop - s.start for k, s in env.observation_structure.items()}
-    assert sizes == {"floor_acceleration": 6 * n_cars, "angular_acceleration": 3 * n_cars}
+    expected = {"floor_acceleration": 6 * n_cars, "angular_acceleration": 3 * n_cars}
+    if env_id.endswith("-v1"):  # v1 observes what a controller acts on, in this order
+        n_act = env.action_space.shape[0]
+        expected.update({"damper_velocity": n_act, "damper_stroke": n_act, "previous_action": n_act,
+                         "floor_velocity_estimate": 6 * n_cars, "angular_velocity": 3 * n_cars})
+    assert sizes == expected and list(sizes) == list(expected)
     cursor = 0
     for s in env.observation_structure.values():
         assert s.start == cursor

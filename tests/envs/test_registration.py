@@ -17,15 +17,19 @@ import monorail_env
 #: episode_duration / ctrl_dt of each id, from the defaults the issue and the docs state.
 EXPECTED_STEPS = {"MonorailTrain-v0": 20.0 / 0.01, "MonorailSingleCar-v0": 20.0 / 0.01,
                   "MonorailCurve-v0": 35.0 / 0.01, "MonorailTrain-fast-v0": 10.0 / 0.02}
+EXPECTED_STEPS.update({k.replace("-v0", "-v1"): v for k, v in EXPECTED_STEPS.items()})
 
 
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_registered_with_time_limit_matching_the_episode(env_id):
     spec = gym.spec(env_id)
     assert spec.entry_point == "monorail_env.envs.monorail_train:MonorailTrainEnv"
-    assert spec.max_episode_steps == round(EXPECTED_STEPS[env_id])
     env = gym.make(env_id).unwrapped
-    assert env._max_steps == spec.max_episode_steps  # the env truncates at the same step by itself
+    assert env._max_steps == round(EXPECTED_STEPS[env_id])  # the env truncates at this step by itself
+    if env_id.endswith("-v0"):
+        assert spec.max_episode_steps == env._max_steps
+    else:  # v1: no TimeLimit wrapper, so a longer episode_duration is not cut short
+        assert spec.max_episode_steps is None
     assert env.metadata["render_fps"] == round(1.0 / env.dt)
 
 

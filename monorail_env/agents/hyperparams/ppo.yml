@@ -27,3 +27,27 @@ MonorailSingleCar-v0:
   <<: *monorail-ppo
 MonorailTrain-fast-v0:
   <<: *monorail-ppo
+
+# v1 (damping-ratio actions centred on passive, passive-twin comfort, the controller's sensors):
+# the env's own defaults, no env_kwargs; every damper is controlled.
+MonorailTrain-v1: &monorail-ppo-v1
+  n_envs: 4
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 512            # x 4 envs = 2048 steps per update
+  batch_size: 256
+  gamma: 0.98             # 0.5 s horizon at ctrl_dt = 10 ms: a car-body half-period
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  n_epochs: 10
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  # std 0.22 at the start: the untrained policy stays near action 0, the passive damper
+  policy_kwargs: "dict(log_std_init=-1.5, ortho_init=True, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
+MonorailSingleCar-v1:
+  <<: *monorail-ppo-v1
+MonorailTrain-fast-v1:
+  <<: *monorail-ppo-v1

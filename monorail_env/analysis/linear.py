@@ -1,0 +1,203 @@
+"""Linearisation of the train about its running state, and its modes.
+
+``linearize(sim)`` differentiates one physics step of the full model (MuJoCo's rigid-body dynamics
+with the force kernel's tyre, suspension and coupler forces) by central finite differences in
+MuJoCo's tangent space: ``dx_next = A dx`` with ``dx = [dq (nv), dv (nv)]``. Every kernel state
+(damper lag, speed-controller integral, sensor filters) is restored before each perturbed step, so
+the columns are derivatives of the step map alone; the speed controller's integral is therefore
+held, not part of the state (the longitudinal speed loop is far below the ride modes).
+
+``modes(lin)`` turns the eigenvalues of A into frequencies and damping ratios and names each mode by
+where its kinetic energy sits (body and direction). The same A serves controllers (an LQR oracle
+needs A and the damper input matrix ``damper_input_matrix``).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+from ..physics import kernel as K
+from ..physics.simulator import TrainSimulator
+
+#: Kernel arrays that belong to MuJoCo's mjData (restored with the MuJoCo state, not copied).
+_MJDATA_ARRAYS = ("xpos", "xmat", "xipos", "qvel", "qfrc", "qacc")
+#: Finite-difference step in the tangent space (m, rad, m/s, rad/s): small against the mm-level
+#: ride motion, large against round-off in the 1e5 N force sums.
+FD_STEP = 1e-6
+#: Direction names of a free joint's six dofs: world translations, then body-frame rotations.
+FREE_DOF_NAMES = ("longitudinal", "lateral", "vertical", "roll", "pitch", "yaw")
+#: What each car-body direction is called as a mode.
+CAR_BODY_MODE = {"vertical": "bounce", "lateral": "sway", "roll": "roll", "pitch": "pitch", "yaw": "yaw",
+                 "longitudinal": "longitudinal"}
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """One physics step, linearised: ``dx_next = A dx`` in MuJoCo's tangent space ``[dq, dv]``."""
+
+    A: np.ndarray
+    dt_s: float
+    mass_matrix: np.ndarray  # (nv, nv) at the linearisation point
+    dof_labels: tuple[str, ...]  # "<body> <direction>" per dof, e.g. "car1 yaw", "car0_front_bogie lateral"
+    speed_kmh: float
+    n_cars: int
+
+
+def dof_labels(model: mujoco.MjModel) -> tuple[str, ...]:
+    """A label per dof: the body name and, for free joints, the direction; for hinges "spin"."""
+    labels = []
+    for j in range(model.njnt):
+        body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.jnt_bodyid[j]))
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+            labels += [f"{body} {d}" for d in FREE_DOF_NAMES]
+        else:
+            labels.append(f"{body} spin")
+    return tuple(labels)
+
+
+class _KernelState:
+    """Snapshot of the MuJoCo state and every kernel array the callback writes."""
+
+    def __init__(self, sim: TrainSimulator):
+        self.sim = sim
+        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.state = np.empty(mujoco.mj_stateSize(sim.model, self.spec))
+        mujoco.mj_getState(sim.model, sim.data, self.state, self.spec)
+        self.arrays = {k: v.copy() for k, v in sim._arrays.items()
+                       if k not in _MJDATA_ARRAYS and isinstance(v, np.ndarray) and v.flags.writeable}
+
+    def restore(self) -> None:
+        sim = self.sim
+        mujoco.mj_setState(sim.model, sim.data, self.state, self.spec)
+        for k, v in self.arrays.items():
+            sim._arrays[k][...] = v
+
+
+def linearize(sim: TrainSimulator, step: float = FD_STEP) -> LinearModel:
+    """A of one physics step about the simulator's current state (the state is left as it was)."""
+    m, d = sim.model, sim.data
+    nv = m.nv
+    saved = _KernelState(sim)
+    q0 = d.qpos.copy()
+    v0 = d.qvel.copy()
+    mujoco.mj_forward(m, d)
+    mass = np.zeros((nv, nv))
+    mujoco.mj_fullM(m, d, mass)
+    saved.restore()
+
+    def step_from(dq: np.ndarray, dv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        saved.restore()
+        qpos = q0.copy()
+        mujoco.mj_integratePos(m, qpos, dq, 1.0)
+        d.qpos[:] = qpos
+        d.qvel[:] = v0 + dv
+        mujoco.mj_step(m, d)
+        return d.qpos.copy(), d.qvel.copy()
+
+    q_ref, v_ref = step_from(np.zeros(nv), np.zeros(nv))
+    A = np.zeros((2 * nv, 2 * nv))
+    dq_out = np.zeros(nv)
+    for i in range(2 * nv):
+        e = np.zeros(2 * nv)
+        e[i] = step
+        qp, vp = step_from(e[:nv], e[nv:])
+        qm, vm = step_from(-e[:nv], -e[nv:])
+        mujoco.mj_differentiatePos(m, dq_out, 1.0, qm, qp)
+        A[:nv, i] = dq_out / (2 * step)
+        A[nv:, i] = (vp - vm) / (2 * step)
+    saved.restore()
+    del q_ref, v_ref
+    return LinearModel(A=A, dt_s=float(m.opt.timestep), mass_matrix=mass, dof_labels=dof_labels(m),
+                       speed_kmh=float(sim.scenario.speed_kmh), n_cars=int(sim.scenario.n_cars))
+
+
+def _group(label: str) -> tuple[str, str]:
+    """(body kind, body and direction as a mode name) of a dof label."""
+    body, direction = label.rsplit(" ", 1)
+    if re.fullmatch(r"car\d+", body):
+        return "car body", f"{body} {CAR_BODY_MODE[direction]}"
+    if body.endswith("_bogie"):
+        return "bogie", f"{body} {direction}"
+    if body.startswith("coupler"):
+        return "coupler", f"{body} {direction}"
+    return "tyre", f"{body} {direction}"
+
+
+def modes(lin: LinearModel, f_min_hz: float = 0.1, f_max_hz: float = 100.0, top: int = 3) -> pd.DataFrame:
+    """Oscillatory modes between f_min_hz and f_max_hz, lowest first.
+
+    Columns: ``frequency_hz`` (damped), ``damping_ratio``, ``kind`` (the body kind holding most of
+    the mode's kinetic energy: car body, bogie, coupler, tyre), ``car_body_share`` etc. (energy
+    fractions per kind), ``dominant`` (the ``top`` body directions with their energy shares) and
+    ``name`` (the largest one, e.g. "car1 yaw").
+    """
+    nv = lin.mass_matrix.shape[0]
+    lam, vec = np.linalg.eig(lin.A)
+    with np.errstate(divide="ignore"):
+        s = np.log(lam.astype(complex)) / lin.dt_s
+    freq = np.abs(s.imag) / (2 * np.pi)
+    keep = np.flatnonzero((s.imag > 0) & (freq >= f_min_hz) & (freq <= f_max_hz))
+    diag_m = np.diag(lin.mass_matrix)
+    groups = [_group(lab) for lab in lin.dof_labels]
+    kinds = ("car body", "bogie", "coupler", "tyre")
+    rows = []
+    for i in keep:
+        v = vec[nv:, i]  # velocity part of the mode shape
+        energy = diag_m * np.abs(v) ** 2
+        total = energy.sum()
+        if not total > 0:
+            continue
+        share = energy / total
+        by_name: dict[str, float] = {}
+        by_kind = dict.fromkeys(kinds, 0.0)
+        for (kind, name), e in zip(groups, share, strict=True):
+            by_name[name] = by_name.get(name, 0.0) + e
+            by_kind[kind] += e
+        ranked = sorted(by_name.items(), key=lambda kv: -kv[1])[:top]
+        rows.append({
+            "frequency_hz": float(freq[i]),
+            "damping_ratio": float(-s[i].real / abs(s[i])),
+            "kind": max(by_kind, key=by_kind.get),
+            **{f"{k.replace(' ', '_')}_share": by_kind[k] for k in kinds},
+            "name": ranked[0][0],
+            "dominant": ", ".join(f"{n} {100 * e:.0f} %" for n, e in ranked),
+        })
+    out = pd.DataFrame(rows)
+    return out.sort_values("frequency_hz", ignore_index=True) if not out.empty else out
+
+
+def damper_input_matrix(sim: TrainSimulator) -> np.ndarray:
+    """B of one physics step for a unit force pair along each damper's axis (N -> tangent state).
+
+    A force F on the car body (B end) and -F on the bogie (A end), at the damper's midpoint, enters as
+    generalised force J^T F; semi-implicit Euler gives dv = dt M^-1 J^T F and dq = dt dv.
+    """
+    m, d = sim.model, sim.data
+    nv = m.nv
+    dt = float(m.opt.timestep)
+    mass = np.zeros((nv, nv))
+    mujoco.mj_fullM(m, d, mass)
+    t = sim.tables
+    B = np.zeros((2 * nv, len(t.damp_names)))
+    jac_a, jac_b = np.zeros((3, nv)), np.zeros((3, nv))
+    for e in range(len(t.damp_names)):
+        a, b = int(t.damp_i[e, K.DI_A]), int(t.damp_i[e, K.DI_B])
+        p = t.damp_f[e]
+        ra = d.xmat[a].reshape(3, 3)
+        rb = d.xmat[b].reshape(3, 3)
+        pa = d.xpos[a] + ra @ p[K.DF_PA:K.DF_PA + 3]
+        pb = d.xpos[b] + rb @ p[K.DF_PB:K.DF_PB + 3]
+        mid = 0.5 * (pa + pb)
+        axis = ra @ p[K.DF_AXIS:K.DF_AXIS + 3]
+        mujoco.mj_jac(m, d, jac_a, None, mid, a)
+        mujoco.mj_jac(m, d, jac_b, None, mid, b)
+        gen = (jac_b - jac_a).T @ axis
+        dv = dt * np.linalg.solve(mass, gen)
+        B[nv:, e] = dv
+        B[:nv, e] = dt * dv
+    return B
