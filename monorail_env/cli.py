@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("monorail_env.agents.evaluate", "controllers against passive on held-out seeds: CSV, Markdown, plots"),
     "tune": ("monorail_env.agents.tune", "grid-search a classical semi-active law's gains on one scenario"),
     "metrics": ("monorail_env.metrics.cli", "ride-comfort and safety summary of a recorded run (CSV/Parquet)"),
+    "modes": ("monorail_env.analysis.modes_cli", "modes of the car or train about its running state"),
 }
 
 

@@ -17,6 +17,7 @@ import argparse
 import itertools
 import multiprocessing as mp
 import os
+import re
 import tempfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
@@ -61,6 +62,7 @@ def _env_for(controller: str, scenario: Scenario, duration_s: float):
     kwargs: dict[str, Any] = {"speed_kmh": scenario.speed_kmh, "track_class": scenario.track_class,
                               "load_case": scenario.load_case, "episode_duration": duration_s}
     policy_record = None
+    env_id = scenario.env_id
     if controller == "passive":
         kwargs.update(action_mode="passive", observe_damper_state=True)
     elif controller == "mr_off":
@@ -72,10 +74,14 @@ def _env_for(controller: str, scenario: Scenario, duration_s: float):
 
         policy_record = SB3Policy(controller.split(":", 1)[1])
         kwargs = {**policy_record.env_kwargs, **kwargs}
+        # the scenario's train or single car, in the env version the policy was trained on
+        env_id = re.sub(r"-v\d+$", re.search(r"-v\d+$", policy_record.env_id).group(0), env_id)
+        if env_id.endswith("-v1"):
+            kwargs["comfort_baseline"] = "none"  # the reward is not used here: no twin to step
     else:
         raise ValueError(f"controller {controller!r}: use passive, mr_off, one of {list(laws.LAWS)} "
                          "(optionally with @true), ppo:<folder> or sac:<folder>")
-    env = gym.make(f"monorail_env:{scenario.env_id}", max_episode_steps=-1, **kwargs)
+    env = gym.make(f"monorail_env:{env_id}", max_episode_steps=-1, **kwargs)
     return env, policy_record
 
 

@@ -31,7 +31,7 @@ ALGOS = ("ppo", "sac")
 #: Seeds of the evaluation episodes start here: never used for training (held out).
 EVAL_SEED_OFFSET = 1_000_000
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm's constructor.
-NON_ALGO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "frame_stack", "env_wrapper",
+NON_ALGO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "frame_stack", "env_wrapper", "per_car",
                  "callback", "vec_env_wrapper", "monitor_kwargs", "normalize_kwargs")
 
 
@@ -105,11 +105,23 @@ def wrapper_spec(spec: Any) -> tuple[type, dict[str, Any]] | None:
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], subproc: bool = False,
-              env_wrapper: Any = None):
+              env_wrapper: Any = None, per_car: bool = False):
+    """A VecEnv of ``n_envs`` envs; with ``per_car`` one of their cars per sub-env (PerCarVecEnv)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     import monorail_env  # noqa: F401  (registers the ids)
+
+    if per_car:
+        import gymnasium as gym
+
+        from ..envs.per_car import PerCarVecEnv
+
+        if env_wrapper or subproc:
+            raise ValueError("per_car runs every train in one process and takes no env_wrapper")
+        venv = PerCarVecEnv([lambda: gym.make(f"monorail_env:{env_id}", **env_kwargs) for _ in range(n_envs)])
+        venv.seed(seed)
+        return venv
 
     kwargs = {"start_method": "spawn"} if subproc else None
     wrapper = wrapper_spec(env_wrapper)
@@ -119,11 +131,13 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], s
                         wrapper_kwargs=wrapper[1] if wrapper else None)
 
 
-def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, **kwargs: Any):
+def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, agents_per_episode: int = 1,
+                           **kwargs: Any):
     """SB3's EvalCallback on the same held-out beams at every evaluation (the eval env is reseeded
     first), which also appends each episode's Sperling indices and D2 maximum (means over the cars)
     to ``curve_path`` (CSV): the learning curve in the field's units. It evaluates once before
-    training too, so the curve starts where the untrained policy starts."""
+    training too, so the curve starts where the untrained policy starts. With per-car agents
+    (``agents_per_episode`` cars) an episode's return is the mean of its cars' returns."""
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import sync_envs_normalization
@@ -157,7 +171,8 @@ def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, **kw
         def _write(self, rewards: list[float]) -> None:
             import pandas as pd
 
-            rows = [{"timesteps": self.num_timesteps, "episode": i, "return": float(r),
+            rewards = np.asarray(rewards, dtype=float).reshape(-1, agents_per_episode).mean(axis=1)
+            rows = [{"timesteps": self.num_timesteps // agents_per_episode, "episode": i, "return": float(r),
                      "sperling_lateral": float(np.mean(sm["sperling_lateral"])),
                      "sperling_vertical": float(np.mean(sm["sperling_vertical"])),
                      "d2_max": float(np.max(sm["d2_max"]))}
@@ -188,8 +203,12 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     set_random_seed(seed)
     torch.set_num_threads(1)
     env_wrapper = hp.get("env_wrapper")
-    env = make_envs(env_id, n, seed, env_kwargs, subproc, env_wrapper)
-    eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, env_wrapper=env_wrapper)
+    per_car = bool(hp.get("per_car", False))
+    env = make_envs(env_id, n, seed, env_kwargs, subproc, env_wrapper, per_car)
+    eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, env_wrapper=env_wrapper, per_car=per_car)
+    # per car: every car is a sub-env, so SB3 counts car-steps; budgets and the curve count train steps
+    agents_per_episode = eval_env.num_envs if per_car else 1
+    eval_episodes *= agents_per_episode
     normalize = hp.get("normalize", False)
     if normalize:
         norm_kwargs = normalize if isinstance(normalize, dict) else {}
@@ -203,7 +222,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     model = cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tb"), **algo_kwargs)
     callbacks = [
-        held_out_eval_callback(eval_env, stage / "learning_curve.csv", seed + EVAL_SEED_OFFSET,
+        held_out_eval_callback(eval_env, stage / "learning_curve.csv", seed + EVAL_SEED_OFFSET, agents_per_episode,
                                n_eval_episodes=eval_episodes, eval_freq=max(1, eval_freq // n),
                                best_model_save_path=str(stage), log_path=str(stage), deterministic=True, verbose=0),
         CheckpointCallback(save_freq=max(1, save_freq // n), save_path=str(out / "checkpoints"),
@@ -211,14 +230,15 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     ]
     t0 = time.perf_counter()
     try:
-        model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=progress,
+        model.learn(total_timesteps=total * agents_per_episode, callback=CallbackList(callbacks),
+                    progress_bar=progress,
                     tb_log_name=f"{algo}_{env_id}")
         wall = time.perf_counter() - t0
         model.save(stage / "model.zip")
         if normalize:
             env.save(str(stage / "vecnormalize.pkl"))
         (stage / "env_kwargs.json").write_text(json.dumps(
-            {"env_id": env_id, "env_kwargs": env_kwargs, "env_wrapper": env_wrapper}, indent=2))
+            {"env_id": env_id, "env_kwargs": env_kwargs, "env_wrapper": env_wrapper, "per_car": per_car}, indent=2))
         info = {
             "algo": algo, "env_id": env_id, "timesteps": total, "seed": seed, "n_envs": n,
             "wall_time_s": wall, "steps_per_s": total / wall, "command": " ".join(sys.argv),
@@ -261,7 +281,12 @@ def load_policy(path: str | os.PathLike[str]):
             env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
             return wrapper[0](env, **wrapper[1]) if wrapper else env
 
-        dummy = DummyVecEnv([make])
+        if record.get("per_car"):
+            from ..envs.per_car import PerCarVecEnv
+
+            dummy = PerCarVecEnv([make])
+        else:
+            dummy = DummyVecEnv([make])
         norm = VecNormalize.load(str(folder / "vecnormalize.pkl"), dummy)
         norm.training = False
         norm.norm_reward = False
@@ -278,14 +303,28 @@ class SB3Policy:
     def __init__(self, path: str | os.PathLike[str]):
         self.model, self.norm, self.record = load_policy(path)
         self.env_kwargs = self.record["env_kwargs"]
+        self.env_id = self.record["env_id"]
         self._wrapper = None
+        self._slices = None
 
     def bind(self, env: Any) -> None:
         spec = wrapper_spec(self.record.get("env_wrapper"))
         self._wrapper = spec[0](env, **spec[1]) if spec else None
+        if self.record.get("per_car"):
+            from ..envs.per_car import CarSlices
+
+            self._slices = CarSlices(env.unwrapped)
 
     def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        if self._slices is not None:  # a shared per-car policy: every car predicts from its own channels
+            from ..envs.per_car import per_car_policy_action
+
+            def car_actions(per_car_obs: np.ndarray) -> np.ndarray:
+                x = self.norm.normalize_obs(per_car_obs) if self.norm is not None else per_car_obs
+                return self.model.predict(x, deterministic=deterministic)[0]
+
+            return per_car_policy_action(car_actions, self._slices, np.asarray(obs, dtype=np.float32)), None
         x = self.norm.normalize_obs(obs) if self.norm is not None else obs
         action, _ = self.model.predict(x, deterministic=deterministic)
         if self._wrapper is not None:

@@ -26,12 +26,26 @@ def config_dir() -> Path:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
+    """The top-level mapping of a YAML file; a missing, unreadable, malformed or empty file is a
+    ConfigError naming the file (and, for a syntax error, the line and column)."""
+    if path.is_dir():
+        raise ConfigError(f"config file {str(path)!r} is a directory, not a YAML file")
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
-    with path.open() as fh:
-        data = yaml.safe_load(fh) or {}
+    try:
+        with path.open(encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"config file {str(path)!r}: YAML syntax error{where}: {problem}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {str(path)!r} cannot be read: {exc}") from None
+    if data is None:
+        raise ConfigError(f"config file {str(path)!r} is empty: it must hold a mapping of settings")
     if not isinstance(data, Mapping):
-        raise ConfigError(f"config file {str(path)!r}: top level must be a mapping")
+        raise ConfigError(f"config file {str(path)!r}: top level must be a mapping, got {type(data).__name__}")
     return dict(data)
 
 
@@ -47,7 +61,7 @@ def read_config(kind: str, name_or_path: str | os.PathLike[str], key: str) -> di
     if not isinstance(name_or_path, str | os.PathLike):
         raise ConfigError(f"{key} = {name_or_path!r}: expected the name of a file in configs/{kind}/ or a .yaml path")
     path = _resolve(name_or_path, kind)
-    if not path.is_file():
+    if not path.exists():
         names = sorted(p.stem for p in (config_dir() / kind).glob("*.yaml"))
         raise ConfigError(f"{key} = {str(name_or_path)!r}: no such {kind} file ({path}); known: {names}")
     try:

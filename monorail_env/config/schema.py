@@ -22,6 +22,10 @@ MIN_CURVE_RADIUS_M = 50.0
 MAX_SIM_DT_S = 0.00125
 #: Trains longer than this are outside what the model was built for (Line 3 runs 4-8 cars).
 MAX_CARS = 8
+#: Longest run (s): one day of simulated time, far beyond any ride study (and its recording buffers).
+MAX_DURATION_S = 86_400.0
+#: Longest settle a scenario may ask for (s).
+MAX_SCENARIO_SETTLE_S = 600.0
 #: The shipped vehicle file that scenarios use unless they name another one.
 DEFAULT_VEHICLE = "chongqing_line3"
 
@@ -280,8 +284,8 @@ class ScenarioConfig:
     speed_kmh: float = field(80.0, meta=bounded(0.0, MAX_SPEED_KMH))
     load_case: str = field("AW0", meta={"choices": set(LOAD_CASES)})
     sim_dt_s: float = field(0.001, meta=bounded(0.0, MAX_SIM_DT_S, lo_open=True))
-    duration_s: float = field(20.0, meta=positive())
-    settle_time_s: float = field(2.0, meta=non_negative())
+    duration_s: float = field(20.0, meta=bounded(0.0, MAX_DURATION_S, lo_open=True))
+    settle_time_s: float = field(2.0, meta=bounded(0.0, MAX_SCENARIO_SETTLE_S))
     record_rate_hz: float = field(500.0, meta=positive())
     seed: int | None = field(0, meta=non_negative())
     #: Where the head car's CoM starts along the beam (m); None: just far enough for the tail car.

@@ -48,9 +48,31 @@ def field(default: Any = dataclasses.MISSING, *, meta: dict[str, Any] | None = N
     return dataclasses.field(default=default, metadata=meta or {})
 
 
+#: Plausible maxima by the unit a field's name ends with, applied where a field sets no upper bound
+#: of its own: far above any straddle-monorail value (a loaded car is about 30 t, the stiffest
+#: element about 1e8 N/m), low enough that a typo like 1e30 is refused before it becomes a
+#: 30 GiB allocation or a divergence.
+PLAUSIBLE_MAX_BY_UNIT: dict[str, tuple[float, str]] = {
+    "_kg": (1.0e6, "kg"), "_kgm2": (1.0e8, "kg m^2"), "_Npm": (1.0e10, "N/m"), "_Nspm": (1.0e8, "N s/m"),
+    "_Nprad": (1.0e8, "N/rad"), "_Nmprad": (1.0e10, "N m/rad"), "_Nmsprad": (1.0e8, "N m s/rad"),
+    "_N": (1.0e7, "N"), "_m": (1.0e5, "m"), "_s": (86_400.0, "s"), "_A": (1.0e3, "A"), "_mps": (1.0e3, "m/s"),
+}
+
+
+def _plausible_max(path: str) -> tuple[float, str] | None:
+    name = re.sub(r"\[\d+\]$", "", path.rsplit(".", 1)[-1])
+    for suffix, limit in PLAUSIBLE_MAX_BY_UNIT.items():
+        if name.endswith(suffix):
+            return limit
+    return None
+
+
 def _check_range(path: str, value: float, meta: Mapping[str, Any]) -> None:
     if not math.isfinite(value):
         raise ConfigError(f"{path} = {value!r}: must be a finite number")
+    if "le" not in meta and (limit := _plausible_max(path)) is not None and abs(value) > limit[0]:
+        raise ConfigError(f"{path} = {value!r}: beyond the plausible magnitude {limit[0]:g} {limit[1]} for a "
+                          "quantity in these units (config.validation.PLAUSIBLE_MAX_BY_UNIT)")
     if "gt" in meta and not value > meta["gt"]:
         raise ConfigError(f"{path} = {value!r}: must be > {meta['gt']}")
     if "ge" in meta and not value >= meta["ge"]:

@@ -15,37 +15,31 @@ from typing import Any
 #: Where Gymnasium finds the env class (a string, so registration imports nothing heavy).
 ENTRY_POINT = "monorail_env.envs.monorail_train:MonorailTrainEnv"
 
-#: Registered ids: constructor kwargs on top of the class defaults, and the TimeLimit in steps
-#: (episode_duration / ctrl_dt; the env also truncates by itself at the same step).
+#: Registered ids: constructor kwargs on top of the class defaults. No id registers a TimeLimit:
+#: the env truncates by itself at episode_duration, so lengthening an episode is one kwarg. (Until
+#: 0.2.0 the v0 ids carried a TimeLimit of the same length, which cut longer episodes short without
+#: their summary.)
 ENV_SPECS: dict[str, dict[str, Any]] = {
-    "MonorailTrain-v0": {"kwargs": {}, "max_episode_steps": 2000},
-    "MonorailSingleCar-v0": {"kwargs": {"n_cars": 1}, "max_episode_steps": 2000},
-    "MonorailCurve-v0": {
-        "kwargs": {"track": "curve_r100", "speed_kmh": 36.0, "episode_duration": 35.0},
-        "max_episode_steps": 3500,
-    },
+    "MonorailTrain-v0": {},
+    "MonorailSingleCar-v0": {"n_cars": 1},
+    "MonorailCurve-v0": {"track": "curve_r100", "speed_kmh": 36.0, "episode_duration": 35.0},
     # Cheaper per simulated second: 1.25 ms physics step (the model diverges at 1.5 ms), 50 Hz
     # control, 10 s episodes; see the class docstring for what that drops.
-    "MonorailTrain-fast-v0": {
-        "kwargs": {"sim_dt": 0.00125, "ctrl_dt": 0.02, "episode_duration": 10.0},
-        "max_episode_steps": 500,
-    },
+    "MonorailTrain-fast-v0": {"sim_dt": 0.00125, "ctrl_dt": 0.02, "episode_duration": 10.0},
 }
 
 #: What the v1 ids change against v0 (see the class docstring's Version History): an action whose
 #: zero is the passive damper, the sensors a controller acts on, comfort measured against a passive
-#: twin on the same beam (same optimum, far lower variance), class B beams. The TimeLimit is the
-#: env's own truncation at episode_duration, so lengthening an episode needs no second setting.
+#: twin on the same beam (same optimum, far lower variance), class B beams (the curve keeps class A).
 V1_KWARGS: dict[str, Any] = {
     "action_mode": "damping", "comfort_baseline": "passive_twin", "observe_damper_state": True,
     "observe_velocity_estimate": True, "observe_angular_velocity": True, "observe_previous_action": True,
 }
 ENV_SPECS.update({
-    "MonorailTrain-v1": {"kwargs": {**V1_KWARGS, "track_class": "B"}, "max_episode_steps": None},
-    "MonorailSingleCar-v1": {"kwargs": {**V1_KWARGS, "track_class": "B", "n_cars": 1}, "max_episode_steps": None},
-    "MonorailCurve-v1": {"kwargs": {**V1_KWARGS, **ENV_SPECS["MonorailCurve-v0"]["kwargs"]}, "max_episode_steps": None},
-    "MonorailTrain-fast-v1": {"kwargs": {**V1_KWARGS, "track_class": "B",
-                                         **ENV_SPECS["MonorailTrain-fast-v0"]["kwargs"]}, "max_episode_steps": None},
+    "MonorailTrain-v1": {**V1_KWARGS, "track_class": "B"},
+    "MonorailSingleCar-v1": {**V1_KWARGS, "track_class": "B", "n_cars": 1},
+    "MonorailCurve-v1": {**V1_KWARGS, **ENV_SPECS["MonorailCurve-v0"]},
+    "MonorailTrain-fast-v1": {**V1_KWARGS, "track_class": "B", **ENV_SPECS["MonorailTrain-fast-v0"]},
 })
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 
@@ -57,8 +51,7 @@ def register_envs() -> None:
     for env_id, spec in ENV_SPECS.items():
         if env_id in registry:
             continue
-        register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(spec["kwargs"]),
-                 max_episode_steps=spec["max_episode_steps"])
+        register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(spec))
 
 
 def __getattr__(name: str) -> Any:

@@ -249,10 +249,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * terminated: a stabilizing tyre lifts off (D2 = 1 at a step's end; ``terminate_on_liftoff``)
       or the simulation diverges; ``info["termination_reason"]`` says which.
     * truncated: ``episode_duration`` is reached (``"time_limit"``) or the head car reaches the end
-      of the beam (``"end_of_track"``), in ``info["truncation_reason"]``. The registered ids also
-      carry a TimeLimit of episode_duration / ctrl_dt steps: when you lengthen an episode through
-      kwargs, pass ``max_episode_steps`` to ``gym.make`` as well (or -1 for none), or the wrapper
-      cuts the episode short and its last step carries no summary.
+      of the beam (``"end_of_track"``), in ``info["truncation_reason"]``. The env truncates by
+      itself; the ids register no TimeLimit, so an ``episode_duration`` kwarg is all it takes to
+      lengthen an episode (a ``max_episode_steps`` passed to ``gym.make`` still adds one).
+
+    After an episode has ended, ``step()`` raises ``RuntimeError`` until ``reset()`` (as after a
+    divergence).
 
     On the last step, ``info["episode_summary"]`` holds lists with one value per car (head first):
     ``sperling_vertical`` and ``sperling_lateral`` (filter form over the episode, the worst of the
@@ -661,6 +663,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         n_cars = self._sim.scenario.n_cars
         self._step_count = 0
         self._diverged = False
+        self._ended: str | None = None  # why the episode ended, until the next reset()
         self._ms_sum = np.zeros((n_cars, len(POINTS), 2))
         self._ms_steps = 0
         self._d1_max = np.zeros(n_cars)
@@ -709,9 +712,13 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     def _validate_action(self, action: Any) -> np.ndarray:
         n = len(self._ctrl_idx)
         try:
-            a = np.asarray(action, dtype=np.float64)
+            raw = np.asarray(action)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"action = {action!r}: expected a numeric array of shape ({n},)") from exc
+        if raw.dtype.kind not in "fiu":  # booleans, complex numbers, strings and objects are refused
+            raise ValueError(f"action has dtype {raw.dtype}: expected real numbers (float or int), a numeric "
+                             f"array of shape ({n},)")
+        a = raw.astype(np.float64, copy=False)
         if a.shape != (n,):
             raise ValueError(f"action has shape {a.shape}: expected ({n},), one value per controlled damper "
                              f"({self.action_names[0]}, ...)")
@@ -728,6 +735,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         sim = self._require_sim()
         if self._diverged:
             raise RuntimeError("the simulation diverged in the last step; call reset() before step()")
+        if self._ended is not None:
+            raise RuntimeError(f"the episode has ended ({self._ended}); call reset() before step()")
         a = self._validate_action(action)
         mode = self._config["action_mode"]
         info: dict[str, Any] = {}
@@ -799,6 +808,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             info["commanded_damping_ratio"] = command.copy()
         if terminated or truncated:
             info["episode_summary"] = self._episode_summary()
+            self._ended = info.get("termination_reason") or info.get("truncation_reason")
         return obs, reward, terminated, truncated, info
 
     def _diverged_step(self, message: str, steps_left: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

@@ -33,6 +33,8 @@ def read_run(path: str | Path) -> pd.DataFrame:
     """Read a recorded run from CSV or Parquet (chosen by file suffix)."""
     p = Path(path)
     suffix = p.suffix.lower()
+    if p.is_dir():
+        raise ValueError(f"run file {str(p)!r} is a directory; a CSV or Parquet file is needed")
     if not p.is_file():
         raise ValueError(f"run file {str(p)!r} does not exist; a CSV or Parquet file is needed")
     if suffix in PARQUET_SUFFIXES:
@@ -45,25 +47,53 @@ def read_run(path: str | Path) -> pd.DataFrame:
 
 
 def _write_atomically(outputs: dict[Path, str]) -> None:
-    """Write every text to a temp file in its target folder, then ``os.replace`` them all.
+    """Write every text, all or none: each goes to a temp file beside its target, then the targets are
+    replaced together; if any replacement fails, those already replaced get their old contents back.
 
-    Why: a crash or a full disk mid-write must never leave a truncated summary behind.
+    Why: a crash, a full disk or a target that cannot be replaced (e.g. a folder of that name) must
+    never leave a truncated summary or a new CSV beside an old Markdown. New files get the user's
+    umask, as a plain ``open`` would give them.
     """
+    for target in outputs:
+        if target.is_dir():
+            raise IsADirectoryError(f"{str(target)!r} is a directory; nothing was written")
+    umask = os.umask(0)
+    os.umask(umask)
     staged: list[tuple[str, Path]] = []
+    replaced: list[tuple[Path, str | None]] = []  # (target, backup of its old contents or None)
     try:
         for target, text in outputs.items():
             fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
             staged.append((tmp, target))
+            os.fchmod(fd, 0o666 & ~umask)
             with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
                 fh.write(text)
                 fh.flush()
                 os.fsync(fh.fileno())
-        for tmp, target in staged:
-            os.replace(tmp, target)
+        try:
+            for tmp, target in staged:
+                backup = None
+                if target.exists():
+                    fd, backup = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent)
+                    os.close(fd)
+                    os.replace(target, backup)
+                replaced.append((target, backup))
+                os.replace(tmp, target)
+        except OSError:
+            for target, backup in reversed(replaced):
+                if backup is not None:
+                    os.replace(backup, target)
+                elif target.exists():
+                    target.unlink()
+            replaced.clear()
+            raise
     finally:
         for tmp, _ in staged:
             if os.path.exists(tmp):
                 os.unlink(tmp)
+        for _, backup in replaced:
+            if backup is not None and os.path.exists(backup):
+                os.unlink(backup)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -201,7 +201,15 @@ def summarize_run(
         rows.append(_row(car, position, "", f"{coef}_max", peak, "-", grade, exceeded))
 
     result = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    if not result.empty:
+    if result.empty:
+        cols = [str(c) for c in df.columns]
+        shown = ", ".join(cols[:8]) + (f", ... ({len(cols)} columns)" if len(cols) > 8 else "")
+        raise ValueError(
+            "no recognised signal columns: looked for floor accelerations named like "
+            "car0_front_acc_vertical_mps2 (car<N>_<front|centre|rear>_acc_<vertical|lateral|longitudinal>_mps2) "
+            "and tyre radial forces like car0_front_bogie_running_fl_radial_N or "
+            f"car0_front_bogie_stabilizing_l_radial_N (for D1/D2); the run has: {shown}"
+        )
         order = {"front": 0, "centre": 1, "rear": 2, "front_bogie": 3, "rear_bogie": 4, "car": 5}
         result = result.sort_values(
             by=["car", "position"], key=lambda s: s.map(order) if s.name == "position" else s, kind="stable"

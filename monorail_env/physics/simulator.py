@@ -34,6 +34,11 @@ START_MARGIN_M = 5.0
 VELOCITY_ESTIMATE_TAU_S = 2.0
 #: Settling continues at least this long after the irregularity is fully faded in (s).
 SETTLE_AFTER_FADE_S = 1.0
+#: Longest automatic settle (s). The fade-in is a length of beam, so at low speed it would take
+#: fade_in_length / v (7 200 s at 0.01 km/h); below fade_in_length / (this - SETTLE_AFTER_FADE_S),
+#: 8 km/h for the default 20 m, the episode starts before the roughness is fully faded in and it keeps
+#: ramping up over the rest of the fade-in length.
+MAX_SETTLE_S = 10.0
 
 
 def ride_filter_bank(fs_hz: float) -> np.ndarray:
@@ -128,10 +133,12 @@ class TrainSimulator:
 
     @property
     def settle_time_s(self) -> float:
-        """Time run before t = 0: long enough for the fade-in plus one second."""
+        """Time run before t = 0: the scenario's settle time, or longer so that the fade-in is passed
+        plus one second, at most MAX_SETTLE_S (see there for low speeds)."""
         sc = self.scenario
         fade = sc.irregularity.fade_in_length_m / sc.speed_mps if sc.speed_mps > 0 else 0.0
-        return max(sc.settle_time_s, fade + SETTLE_AFTER_FADE_S if fade > 0 else 0.0)
+        automatic = min(fade + SETTLE_AFTER_FADE_S, MAX_SETTLE_S) if fade > 0 else 0.0
+        return max(sc.settle_time_s, automatic)
 
     def required_track_length_m(self, duration_s: float) -> float:
         sc = self.scenario

@@ -204,3 +204,24 @@ def test_numpy_scalars_are_accepted_and_shown_plainly():
     assert MonorailTrainEnv(n_cars=np.int64(1), speed_kmh=np.float32(60.0)).config["speed_kmh"] == 60.0
     with pytest.raises(ValueError, match=r"^speed_kmh = 95.0: "):
         MonorailTrainEnv(n_cars=1, speed_kmh=np.float64(95.0))
+
+
+@pytest.mark.parametrize("bad", [[True] * 6, np.zeros(6, dtype=complex), ["0.1"] * 6, np.array([None] * 6)])
+def test_non_real_actions_are_refused(bad):
+    env = make("MonorailSingleCar-v0", episode_duration=0.1)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action has dtype .*: expected real numbers"):
+        env.step(bad)
+    env.step(np.zeros(6, dtype=np.int64))  # integers are numbers
+
+
+def test_step_after_the_episode_ended_raises_until_reset():
+    env = make("MonorailSingleCar-v1", episode_duration=0.03)
+    env.reset(seed=0)
+    for _ in range(3):
+        *_, terminated, truncated, info = env.step(np.zeros(6, np.float32))
+    assert truncated and info["truncation_reason"] == "time_limit"
+    with pytest.raises(RuntimeError, match=r"the episode has ended \(time_limit\); call reset\(\)"):
+        env.step(np.zeros(6, np.float32))
+    env.reset(seed=1)
+    env.step(np.zeros(6, np.float32))

@@ -26,10 +26,7 @@ def test_registered_with_time_limit_matching_the_episode(env_id):
     assert spec.entry_point == "monorail_env.envs.monorail_train:MonorailTrainEnv"
     env = gym.make(env_id).unwrapped
     assert env._max_steps == round(EXPECTED_STEPS[env_id])  # the env truncates at this step by itself
-    if env_id.endswith("-v0"):
-        assert spec.max_episode_steps == env._max_steps
-    else:  # v1: no TimeLimit wrapper, so a longer episode_duration is not cut short
-        assert spec.max_episode_steps is None
+    assert spec.max_episode_steps is None  # no TimeLimit wrapper: a longer episode_duration is not cut short
     assert env.metadata["render_fps"] == round(1.0 / env.dt)
 
 

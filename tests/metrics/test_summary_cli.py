@@ -159,3 +159,60 @@ def test_cli_failure_leaves_previous_summary(tmp_path: Path, capsys: pytest.Capt
     with pytest.raises(SystemExit) as exc:
         main([str(run_csv)])  # --out is required
     assert exc.value.code == 2
+
+
+def _write_run(path):
+    import numpy as np
+    import pandas as pd
+
+    t = np.arange(0.0, 12.0, 0.002)
+    pd.DataFrame({"time_s": t, "car0_centre_acc_vertical_mps2": 0.1 * np.sin(2 * np.pi * 3.0 * t)}).to_csv(
+        path, index=False)
+
+
+def test_outputs_are_replaced_together_or_not_at_all(tmp_path, capsys):
+    from monorail_env.metrics.cli import main
+
+    run = tmp_path / "run.csv"
+    _write_run(run)
+    out = tmp_path / "o"
+    (out / "summary.md").mkdir(parents=True)  # the second output cannot be replaced
+    (out / "summary.csv").write_text("OLD\n")
+    assert main([str(run), "--out", str(out)]) == 1
+    assert (out / "summary.csv").read_text() == "OLD\n"
+    assert "summary.md' is a directory; nothing was written" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["summary.csv", "summary.md"]  # no temp files left
+
+
+def test_outputs_get_the_users_umask(tmp_path):
+    import os
+    import stat
+
+    from monorail_env.metrics.cli import main
+
+    run = tmp_path / "run.csv"
+    _write_run(run)
+    old = os.umask(0o027)
+    try:
+        assert main([str(run), "--out", str(tmp_path / "o")]) == 0
+    finally:
+        os.umask(old)
+    for name in ("summary.csv", "summary.md"):
+        assert stat.S_IMODE((tmp_path / "o" / name).stat().st_mode) == 0o640
+
+
+def test_a_run_without_signal_columns_is_an_error(tmp_path, capsys):
+    import pandas as pd
+
+    from monorail_env.metrics.cli import main
+
+    run = tmp_path / "other.csv"
+    pd.DataFrame({"time_s": [0.0, 0.002, 0.004], "speed": [1.0, 1.0, 1.0]}).to_csv(run, index=False)
+    assert main([str(run), "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert "no recognised signal columns" in err and "car0_front_acc_vertical_mps2" in err and "speed" in err
+    assert not (tmp_path / "o" / "summary.csv").exists()
+    folder = tmp_path / "x.csv"
+    folder.mkdir()
+    assert main([str(folder), "--out", str(tmp_path / "o")]) == 1
+    assert "is a directory" in capsys.readouterr().err

@@ -43,3 +43,14 @@ def test_sixty_seconds_at_80_kmh_on_class_c_no_nan_no_speed_drift():
     # tyres may lift off on class C (they do, briefly), but a force is never negative
     radial = run[[c for c in run.columns if c.endswith("_radial_N")]]
     assert radial.to_numpy().min() >= 0.0
+
+
+@pytest.mark.parametrize("speed_kmh", [1e-6, 0.01, 0.1])
+def test_low_speeds_settle_in_bounded_time(speed_kmh):
+    """The fade-in is a beam length: at a crawl it would take hours; the settle is capped."""
+    from monorail_env.physics.simulator import MAX_SETTLE_S
+
+    sim = TrainSimulator(load_scenario(overrides={"n_cars": 1, "speed_kmh": speed_kmh, "duration_s": 0.1}))
+    assert sim.settle_time_s == MAX_SETTLE_S
+    run = sim.run(progress=False)
+    assert np.isfinite(run.select_dtypes("number").to_numpy()).all()

@@ -1,0 +1,248 @@
+"""One agent per car: a PettingZoo ``ParallelEnv`` view of the train, and an SB3 VecEnv of its cars.
+
+A real train is fitted with one controller per car, each reading its own car's sensors and driving
+its own dampers. ``MonorailPerCarEnv`` exposes exactly that on top of ``MonorailTrainEnv``:
+
+* agents ``car0`` (head) ... ``car{n-1}`` (tail);
+* an agent's observation: the base observation's channels of its own car (names starting with
+  ``car{c}_``), then two flags, [head car, tail car], so that one shared policy can tell the ends
+  from the middle cars;
+* an agent's action: its own car's controlled dampers, in the base env's order;
+* an agent's reward: the base reward's terms restricted to its car (its floor points' comfort
+  terms, the D2 penalty of its bogies, its dampers' energy) plus the shared termination penalty.
+  The mean of the agents' comfort and energy terms is the base env's term exactly (the base env
+  averages over cars); the D2 term is the worst bogie of the car instead of the train.
+
+``PerCarVecEnv`` turns ``k`` such trains into an SB3 ``VecEnv`` of ``k * n_cars`` sub-envs (each car
+one sub-env), which is how single-agent libraries train a shared-weight policy: ``n_cars`` samples
+per train step. ``per_car_policy_action`` runs a shared policy on a base env's full observation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .monorail_train import REFERENCE_DAMPER_POWER_W, REFERENCE_WEIGHTED_MS, MonorailTrainEnv, d2_penalty
+
+try:  # PettingZoo is an optional extra ([marl]); the VecEnv below does not need it
+    from pettingzoo import ParallelEnv as _ParallelBase
+except ImportError:  # pragma: no cover - exercised only without the extra
+    _ParallelBase = object
+
+#: Flags appended to every agent's observation: [head car, tail car] (a single car is both).
+POSITION_FLAGS = ("is_head_car", "is_tail_car")
+
+
+class CarSlices:
+    """Which base observation entries, actions and dampers belong to each car."""
+
+    def __init__(self, env: MonorailTrainEnv):
+        n_cars = env.simulator.scenario.n_cars
+        self.n_cars = n_cars
+        self.obs = [np.array([i for i, n in enumerate(env.observation_names) if n.startswith(f"car{c}_")])
+                    for c in range(n_cars)]
+        self.act = [np.array([i for i, n in enumerate(env.action_names) if n.startswith(f"car{c}_")])
+                    for c in range(n_cars)]
+        sizes = {len(a) for a in self.act}
+        obs_sizes = {len(o) for o in self.obs}
+        if len(sizes) != 1 or len(obs_sizes) != 1 or 0 in sizes:
+            raise ValueError("per-car agents need the same number of controlled dampers and observation channels "
+                             f"on every car; got actions per car {[len(a) for a in self.act]} (use "
+                             "controlled_dampers='all', 'lateral' or 'vertical')")
+        self.n_act = sizes.pop()
+        self.n_obs = obs_sizes.pop() + len(POSITION_FLAGS)
+        self.flags = np.array([[c == 0, c == n_cars - 1] for c in range(n_cars)], dtype=np.float32)
+
+    def split_obs(self, obs: np.ndarray) -> np.ndarray:
+        """(n_cars, n_obs) agent observations from one base observation."""
+        return np.concatenate([np.stack([obs[i] for i in self.obs]), self.flags], axis=1).astype(np.float32)
+
+    def join_actions(self, actions: np.ndarray) -> np.ndarray:
+        """One base action from (n_cars, n_act) agent actions."""
+        out = np.empty(self.n_cars * self.n_act, dtype=np.float32)
+        for c, idx in enumerate(self.act):
+            out[idx] = actions[c]
+        return out
+
+
+def car_rewards(env: MonorailTrainEnv, info: dict[str, Any]) -> np.ndarray:
+    """Per car: comfort (vertical + lateral), its bogies' D2 penalty, its dampers' energy and the
+    shared termination term, computed from the base step's ``info`` as the base reward is."""
+    ms = info["weighted_acceleration_ms"]
+    if "baseline_weighted_acceleration_ms" in info:
+        ms = ms - info["baseline_weighted_acceleration_ms"]
+    n_cars = ms.shape[0]
+    comfort = -(env.comfort_weight_vertical * ms[:, :, 0].mean(axis=1)
+                + env.comfort_weight_lateral * ms[:, :, 1].mean(axis=1)) / REFERENCE_WEIGHTED_MS
+    d2 = np.asarray(info["d2"], dtype=float)
+    pen = np.array([-env.d2_weight * d2_penalty(float(x), env.d2_threshold) for x in d2])
+    power = np.asarray(info["damper_power"], dtype=float)  # the controlled dampers, car by car
+    per_car = len(power) // n_cars
+    energy = -env.energy_weight * power.reshape(n_cars, per_car).sum(axis=1) / (per_car * REFERENCE_DAMPER_POWER_W)
+    return comfort + pen + energy + info["reward_termination"]
+
+
+class MonorailPerCarEnv(_ParallelBase):
+    """PettingZoo ``ParallelEnv``: every car of a ``MonorailTrainEnv`` is an agent (see the module)."""
+
+    metadata = {"name": "monorail_per_car_v1", "render_modes": []}
+
+    def __init__(self, env: MonorailTrainEnv | str = "MonorailTrain-v1", **kwargs: Any):
+        if isinstance(env, str):
+            import monorail_env  # noqa: F401  (registers the ids)
+
+            env = gym.make(f"monorail_env:{env}", **kwargs).unwrapped
+        self.env = env
+        self.slices = CarSlices(env)
+        self.possible_agents = [f"car{c}" for c in range(self.slices.n_cars)]
+        self.agents: list[str] = []
+        box_o = spaces.Box(-np.inf, np.inf, shape=(self.slices.n_obs,), dtype=np.float32)
+        box_a = spaces.Box(-1.0, 1.0, shape=(self.slices.n_act,), dtype=np.float32)
+        self.observation_spaces = dict.fromkeys(self.possible_agents, box_o)
+        self.action_spaces = dict.fromkeys(self.possible_agents, box_a)
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """``options`` are the base env's reset options, except those that would change the agents."""
+        fixed = sorted({"n_cars", "controlled_dampers"} & set(options or {}))
+        if fixed:
+            raise ValueError(f"options[{fixed[0]!r}]: changes the agents or their spaces; make a new "
+                             "MonorailPerCarEnv instead")
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.agents = list(self.possible_agents)
+        per = self.slices.split_obs(obs)
+        return {a: per[c] for c, a in enumerate(self.agents)}, {a: dict(info) for a in self.agents}
+
+    def step(self, actions: dict[str, np.ndarray]):
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions: no action for agent(s) {missing}; every car acts each step")
+        joined = self.slices.join_actions(np.stack([np.asarray(actions[a], dtype=np.float32) for a in self.agents]))
+        obs, _, terminated, truncated, info = self.env.step(joined)
+        per = self.slices.split_obs(obs)
+        rew = car_rewards(self.env, info)
+        agents = self.agents
+        if terminated or truncated:
+            self.agents = []
+        return ({a: per[c] for c, a in enumerate(agents)}, {a: float(rew[c]) for c, a in enumerate(agents)},
+                dict.fromkeys(agents, bool(terminated)), dict.fromkeys(agents, bool(truncated)),
+                {a: info for a in agents})
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def per_car_policy_action(predict: Callable[[np.ndarray], np.ndarray], slices: CarSlices,
+                          obs: np.ndarray) -> np.ndarray:
+    """A base env's action from a shared per-car policy (``predict`` maps (n_cars, n_obs) to actions)."""
+    return slices.join_actions(np.asarray(predict(slices.split_obs(obs)), dtype=np.float32))
+
+
+def _vec_env_base():
+    from stable_baselines3.common.vec_env import VecEnv
+
+    return VecEnv
+
+
+class PerCarVecEnv(_vec_env_base()):
+    """SB3 ``VecEnv`` of ``len(env_fns) * n_cars`` sub-envs: every car of every train is one."""
+
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]]):
+        self.trains = [fn().unwrapped for fn in env_fns]
+        self.slices = [CarSlices(e) for e in self.trains]
+        n_cars = self.slices[0].n_cars
+        if any(s.n_cars != n_cars for s in self.slices):
+            raise ValueError("PerCarVecEnv: every train needs the same number of cars")
+        self.n_cars = n_cars
+        s = self.slices[0]
+        super().__init__(len(self.trains) * n_cars,
+                         spaces.Box(-np.inf, np.inf, shape=(s.n_obs,), dtype=np.float32),
+                         spaces.Box(-1.0, 1.0, shape=(s.n_act,), dtype=np.float32))
+        self._actions: np.ndarray | None = None
+        self._seeds: list[int | None] = [None] * len(self.trains)
+        self._returns = np.zeros(self.num_envs)
+        self._lengths = np.zeros(self.num_envs, dtype=int)
+
+    def reset(self) -> np.ndarray:
+        out = []
+        for i, (env, sl) in enumerate(zip(self.trains, self.slices, strict=True)):
+            obs, _ = env.reset(seed=self._seeds[i])
+            self._seeds[i] = None
+            out.append(sl.split_obs(obs))
+        self._returns[:] = 0.0
+        self._lengths[:] = 0
+        return np.concatenate(out)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(len(self.trains), self.n_cars, -1)
+
+    def step_wait(self):
+        obs_out, rew_out, done_out, infos = [], [], [], []
+        for i, (env, sl) in enumerate(zip(self.trains, self.slices, strict=True)):
+            obs, _, terminated, truncated, info = env.step(sl.join_actions(self._actions[i]))
+            rew = car_rewards(env, info)
+            per = sl.split_obs(obs)
+            done = terminated or truncated
+            rows = slice(i * self.n_cars, (i + 1) * self.n_cars)
+            self._returns[rows] += rew
+            self._lengths[rows] += 1
+            car_infos = []
+            for c in range(self.n_cars):
+                ci: dict[str, Any] = {"car": c}
+                if done:
+                    ci["terminal_observation"] = per[c]
+                    ci["TimeLimit.truncated"] = bool(truncated and not terminated)
+                    ci["episode"] = {"r": float(self._returns[rows][c]), "l": int(self._lengths[rows][c])}
+                    if c == 0:
+                        ci["episode_summary"] = info.get("episode_summary")
+                car_infos.append(ci)
+            if done:
+                obs, _ = env.reset(seed=self._seeds[i])
+                self._seeds[i] = None
+                per = sl.split_obs(obs)
+                self._returns[rows] = 0.0
+                self._lengths[rows] = 0
+            obs_out.append(per)
+            rew_out.append(rew)
+            done_out += [done] * self.n_cars
+            infos += car_infos
+        return (np.concatenate(obs_out), np.concatenate(rew_out).astype(np.float32), np.array(done_out), infos)
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        self._seeds = [None if seed is None else seed + i for i in range(len(self.trains))]
+        return [s for s in self._seeds for _ in range(self.n_cars)]
+
+    def close(self) -> None:
+        for env in self.trains:
+            env.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self.trains[i // self.n_cars], attr_name) for i in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        for i in self._get_indices(indices):
+            setattr(self.trains[i // self.n_cars], attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        return [getattr(self.trains[i // self.n_cars], method_name)(*method_args, **method_kwargs)
+                for i in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self):  # pragma: no cover - no rendering through the per-car view
+        return []
+
+
+__all__ = ["POSITION_FLAGS", "CarSlices", "MonorailPerCarEnv", "PerCarVecEnv", "car_rewards",
+           "per_car_policy_action"]

@@ -1,0 +1,91 @@
+"""The per-car view: each agent's channels, actions and reward are its own car's, and they add up
+to the base env's; the SB3 VecEnv of cars resets whole trains."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from monorail_env.envs.per_car import POSITION_FLAGS, CarSlices, MonorailPerCarEnv, PerCarVecEnv, per_car_policy_action
+
+
+def _base(**kw):
+    return gym.make("monorail_env:MonorailTrain-v1", episode_duration=0.2, **kw).unwrapped
+
+
+def test_agents_see_their_own_car_and_where_it_is():
+    pz = MonorailPerCarEnv(_base())
+    obs, _ = pz.reset(seed=0)
+    base_obs = pz.env._observe()
+    names = pz.env.observation_names
+    assert pz.possible_agents == ["car0", "car1", "car2", "car3"]
+    for c, agent in enumerate(pz.possible_agents):
+        mine = [i for i, n in enumerate(names) if n.startswith(f"car{c}_")]
+        np.testing.assert_array_equal(obs[agent][:-len(POSITION_FLAGS)], base_obs[mine])
+        np.testing.assert_array_equal(obs[agent][-2:], [c == 0, c == 3])
+        assert pz.observation_space(agent).shape == obs[agent].shape
+    assert pz.action_space("car2").shape == (6,)
+
+
+def test_agent_rewards_are_the_base_terms_per_car():
+    pz = MonorailPerCarEnv(_base(d2_threshold=0.05))  # a low threshold so the D2 term is not all zeros
+    pz.reset(seed=1)
+    rng = np.random.default_rng(0)
+    seen_d2 = False
+    while pz.agents:
+        actions = {a: rng.uniform(-1, 1, 6).astype(np.float32) for a in pz.agents}
+        _, rewards, _, _, infos = pz.step(actions)
+        info = infos["car0"]
+        r = np.array([rewards[a] for a in sorted(rewards)])
+        # comfort and energy average to the base terms exactly; D2: each car's worst bogie
+        d2 = np.array([-((x - 0.05) / (0.8 - 0.05)) ** 2 if x > 0.05 else 0.0 for x in info["d2"]])
+        comfort = r - d2 - info["reward_termination"]
+        assert comfort.mean() == pytest.approx(info["reward_comfort_vertical"] + info["reward_comfort_lateral"],
+                                               rel=1e-9, abs=1e-12)
+        seen_d2 |= bool((d2 < 0).any())
+        # the base action is the agents' actions in the base env's damper order
+        joined = pz.slices.join_actions(np.stack([actions[a] for a in pz.possible_agents]))
+        for c in range(4):
+            idx = [i for i, n in enumerate(pz.env.action_names) if n.startswith(f"car{c}_")]
+            np.testing.assert_array_equal(joined[idx], actions[f"car{c}"])
+    assert seen_d2
+
+
+def test_per_car_policy_action_puts_each_cars_actions_on_its_dampers():
+    env = _base()
+    env.reset(seed=0)
+    slices = CarSlices(env)
+    action = per_car_policy_action(lambda o: np.repeat(np.arange(4.0)[:, None] / 10, 6, axis=1), slices, env._observe())
+    for i, name in enumerate(env.action_names):
+        assert action[i] == pytest.approx(int(name[3]) / 10)
+
+
+def test_vec_env_of_cars_resets_whole_trains_and_is_seeded():
+    def run():
+        venv = PerCarVecEnv([lambda: gym.make("monorail_env:MonorailTrain-v1", episode_duration=0.05)
+                             for _ in range(2)])
+        venv.seed(7)
+        obs = venv.reset()
+        assert venv.num_envs == 8 and obs.shape == (8, venv.observation_space.shape[0])
+        out = []
+        for _ in range(6):  # the 5-step episodes end at the 5th step and the trains reset
+            obs, rew, done, infos = venv.step(np.zeros((8, 6), np.float32))
+            out.append((obs.copy(), rew.copy(), done.copy()))
+        return out, infos
+    a, _ = run()
+    b, _ = run()
+    for (o1, r1, d1), (o2, r2, d2) in zip(a, b, strict=True):
+        np.testing.assert_array_equal(d1, d2)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+    dones = np.array([d for _, _, d in a])
+    assert dones[4].all() and not dones[:4].any() and not dones[5].any()
+
+
+def test_refuses_unequal_cars_and_agent_changing_options():
+    with pytest.raises(ValueError, match="same number of controlled dampers"):
+        MonorailPerCarEnv(_base(controlled_dampers=["car0_front_bogie_lateral_damper"]))
+    pz = MonorailPerCarEnv(_base())
+    with pytest.raises(ValueError, match=r"options\['n_cars'\]: changes the agents"):
+        pz.reset(options={"n_cars": 2})
