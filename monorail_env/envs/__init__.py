@@ -28,12 +28,14 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
     "MonorailTrain-fast-v0": {"sim_dt": 0.00125, "ctrl_dt": 0.02, "episode_duration": 10.0},
 }
 
-#: What the v1 ids change against v0 (see the class docstring's Version History): an action whose
-#: zero is the passive damper, the sensors a controller acts on, comfort measured against a passive
-#: twin on the same beam (same optimum, far lower variance), class B beams (the curve keeps class A).
+#: What the v1 ids change against v0 (see the class docstring's Version History): an action added to
+#: the passive damper's force, the sensors a controller acts on, comfort measured against a passive
+#: twin on the same beam (same optimum, far lower variance) with both directions weighted alike,
+#: class B beams (the curve keeps class A).
 V1_KWARGS: dict[str, Any] = {
-    "action_mode": "damping", "comfort_baseline": "passive_twin", "observe_damper_state": True,
-    "observe_velocity_estimate": True, "observe_angular_velocity": True, "observe_previous_action": True,
+    "action_mode": "passive_offset", "comfort_baseline": "passive_twin", "comfort_weight_lateral": 4.0,
+    "observe_damper_state": True, "observe_velocity_estimate": True, "observe_angular_velocity": True,
+    "observe_previous_action": True,
 }
 ENV_SPECS.update({
     "MonorailTrain-v1": {**V1_KWARGS, "track_class": "B"},

@@ -50,7 +50,7 @@ REFERENCE_WEIGHTED_MS = REFERENCE_SPERLING ** (1.0 / SPERLING_FILTER_EXPONENT) /
 REFERENCE_DAMPER_VELOCITY_MPS = 0.1
 #: Dissipated power per controlled damper (W) that costs one unit of energy penalty.
 REFERENCE_DAMPER_POWER_W = 100.0
-ACTION_MODES = ("force", "current", "damping", "passive")
+ACTION_MODES = ("force", "current", "damping", "passive_offset", "passive")
 #: What the comfort reward is measured against: nothing (the absolute weighted mean square), or a
 #: passive twin: the same train with passive dampers on the same beam, stepped alongside.
 COMFORT_BASELINES = ("none", "passive_twin")
@@ -173,7 +173,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       active law (skyhook, LQR, ...) outputs; a command the damper cannot produce (pushing instead
       of resisting) gives ``F_min(v)``. Action 0 therefore means "MR damper off" (zero current), the softest setting;
       measured on the defaults it rides close to the passive dampers (Sperling within about 0.15).
-    * ``action_mode="damping"`` (the v1 default): the action sets how hard each damper resists
+    * ``action_mode="damping"``: the action sets how hard each damper resists
       relative to the passive hydraulic damper it replaces. The damper is asked for ``r(a)`` times
       the passive damper's force at its current velocity, ``r = 1 + a`` for ``a <= 0`` (0 is the
       passive damper, -1 the MR damper's off state) and ``r = 8**a`` above (+1: eight times,
@@ -182,6 +182,13 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       20 ms lag (the coil's field); the force follows the velocity at once, as the hydraulic
       damper's does, so an untrained policy (action 0) rides as the passive train does (measured:
       Sperling within 0.05 %). ``info["commanded_damping_ratio"]`` holds ``r``.
+    * ``action_mode="passive_offset"`` (the v1 default): the action is a force added to the passive
+      damper's:
+      the damper is asked for ``F_passive(v) + a * F_scale`` (``F_scale`` as in force mode, the
+      offset lagged 20 ms, the passive part following the velocity at once) and realises the
+      feasible dissipative force closest to it. Action 0 is the passive damper (where the MR can
+      produce its force), and a controller that adds an active law's force (skyhook's ``-c v_abs``)
+      is a linear function of the observations.
     * ``action_mode="current"``: the action is the normalised coil current,
       ``I = (a + 1) / 2 * I_max`` (A, ``I_max`` = 2 A): -1 is off, 0 is half current, +1 is full.
     * ``action_mode="passive"``: the baseline; actions are validated and ignored, and every damper
@@ -284,7 +291,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | sim_dt | 0.001 | physics step (s), at most 0.00125 (the model diverges at 1.5 ms) |
     | episode_duration | 20.0 | s |
     | track | "straight_3km" | a track in configs/track/ ("straight_3km", "curve_r100") or a YAML path |
-    | action_mode | "force" | "force", "current", "damping" or "passive" |
+    | action_mode | "force" | "force", "current", "damping", "passive_offset" or "passive" |
     | controlled_dampers | "all" | "all", "lateral", "vertical" or a list of damper names |
     | vehicle | "chongqing_line3" | a vehicle in configs/vehicle/ or a YAML path |
     | vehicle_overrides | None | nested overrides of that vehicle file |
@@ -314,21 +321,26 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     MonorailCurve-v0 (class A) D2 peaks at about 0.45.
 
     The v1 ids (``MonorailTrain-v1``, ``MonorailSingleCar-v1``, ``MonorailCurve-v1``,
-    ``MonorailTrain-fast-v1``) are the same scenarios with ``action_mode="damping"``,
-    ``comfort_baseline="passive_twin"``, every ``observe_*`` channel but speed on, class B beams
-    (the curve stays on class A) and no registered TimeLimit: the env truncates at
-    ``episode_duration`` itself, so a longer episode needs no ``max_episode_steps``.
+    ``MonorailTrain-fast-v1``) are the same scenarios with ``action_mode="passive_offset"``,
+    ``comfort_baseline="passive_twin"``, ``comfort_weight_lateral=4``, every ``observe_*`` channel
+    but speed on and class B beams (the curve stays on class A).
 
     ## Version History
-    * v1: made for learning (docs/learning.md has the measurements behind each change). The action's
-      zero is the passive damper (damping mode) instead of the MR damper's off state, which rode
-      7.4 % worse laterally than passive, so an untrained policy starts at passive; the
+    * v1 (0.2.0): made for learning (docs/learning.md has the measurements behind each change). The
+      action is a force added to the passive damper's (passive_offset), so action 0 is the passive
+      damper instead of the MR damper's off state, which rode 7.4 % worse laterally than passive,
+      and an active law's force is a linear function of the observations (a damping-ratio action,
+      also centred on passive, led PPO to a static softening that raised the lateral index); the
       observations include what a semi-active law acts on (damper velocity and stroke, floor
       velocity estimates, rate gyros, the previous action); comfort is measured against a passive
       twin on the same beam (same optimum; the per-episode comfort return at action 0 falls from
-      about -10 200 to about 0, so the return measures what the controller changes); class B
-      beams; truncation by the env at episode_duration instead of a registered TimeLimit.
-    * v0: initial release.
+      about -10 200 to about 0, so the return measures what the controller changes), with the
+      lateral term weighted 4x (passive on class B has a lateral weighted mean square a quarter of
+      the vertical one, so equal relative changes in either direction now count alike); class B
+      beams.
+    * v0: initial release. (0.2.0 fixes for every id: no registered TimeLimit, the env truncates at
+      episode_duration itself, so a longer episode needs no ``max_episode_steps``; step() after the
+      episode's end raises until reset(); non-real actions are refused.)
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -740,7 +752,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         a = self._validate_action(action)
         mode = self._config["action_mode"]
         info: dict[str, Any] = {}
-        if mode == "force":
+        if mode in ("force", "passive_offset"):
             command = a * self._force_scale_N
             sim.damper_command[self._ctrl_idx] = command
         elif mode == "current":
@@ -801,6 +813,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             info["baseline_weighted_acceleration_ms"] = ms_base
         if mode == "force":
             info["commanded_damper_force"] = command.copy()
+        elif mode == "passive_offset":
+            info["commanded_damper_force_offset"] = command.copy()
         elif mode == "current":
             info["commanded_damper_current"] = command.copy()
             info["damper_current"] = damp[:, K.DO_CURRENT].copy()

@@ -45,8 +45,10 @@ DI_A, DI_ADOF, DI_B, DI_BDOF, DI_MODE = 0, 1, 2, 3, 4
 #: Damper modes: the passive hydraulic damper; an MR damper commanded by force (the realised force
 #: is the feasible one closest to the lagged command); an MR damper commanded by coil current; an MR
 #: damper commanded by a damping ratio r to the passive damper (the realised force is the feasible
-#: one closest to r times the passive damper's force at this velocity; r = 1 is the passive damper).
-MODE_PASSIVE, MODE_MR_FORCE, MODE_MR_CURRENT, MODE_MR_DAMPING = 0, 1, 2, 3
+#: one closest to r times the passive damper's force at this velocity; r = 1 is the passive damper);
+#: an MR damper commanded by a force added to the passive damper's force at this velocity (the
+#: realised force is the feasible one closest to the sum; 0 is the passive damper).
+MODE_PASSIVE, MODE_MR_FORCE, MODE_MR_CURRENT, MODE_MR_DAMPING, MODE_MR_PASSIVE_OFFSET = 0, 1, 2, 3, 4
 # damp_f: pA(3) pB(3) axis in A(3); passive: damping, blow-off force, post-blow-off ratio;
 # MR (Bingham, smooth sign): viscous c0 off/on (N s/m), yield force off/max (N), current scale I0 (A),
 # maximum current (A), smoothing velocity v0 (m/s), command lag time constant (s)
@@ -680,7 +682,11 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
                 # off-state and the full-current force at this velocity
                 f_max = mr_force_magnitude(v, imax, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
                                            p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
-                want = -state if v > 0 else state  # commanded magnitude in the dissipative sense
+                desired = state
+                if mode == MODE_MR_PASSIVE_OFFSET:
+                    # the lagged offset on top of the passive force at this instant's velocity
+                    desired += passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST])
+                want = -desired if v > 0 else desired  # commanded magnitude in the dissipative sense
                 mag = min(max(want, f_min), f_max)
                 current = -1.0  # not computed per step: see mr_current_for_force
             f = -mag if v > 0 else mag

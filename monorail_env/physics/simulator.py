@@ -330,7 +330,7 @@ class TrainSimulator:
 
     # ------------------------------------------------------------------ dampers
     DAMPER_MODES = {"passive": K.MODE_PASSIVE, "force": K.MODE_MR_FORCE, "current": K.MODE_MR_CURRENT,
-                    "damping": K.MODE_MR_DAMPING}
+                    "damping": K.MODE_MR_DAMPING, "passive_offset": K.MODE_MR_PASSIVE_OFFSET}
 
     @property
     def damper_names(self) -> list[str]:
@@ -342,7 +342,8 @@ class TrainSimulator:
 
         Commands go into ``damper_command`` (N for force mode: the desired force on the car body
         along the damper axis; A for current mode; the ratio to the passive damper's force for
-        damping mode, 1 at rest), one entry per damper, held between steps.
+        damping mode, 1 at rest; N added to the passive damper's force for passive_offset mode),
+        one entry per damper, held between steps.
         """
         if mode not in self.DAMPER_MODES:
             raise ValueError(f"mode = {mode!r}: allowed values are {sorted(self.DAMPER_MODES)}")

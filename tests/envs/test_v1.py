@@ -117,7 +117,8 @@ def test_angular_velocity_is_what_mujoco_reports_in_the_body_frame():
 
 def test_v1_defaults_and_long_episodes_need_no_time_limit():
     env = make("MonorailTrain-v1")
-    assert env.config["action_mode"] == "damping" and env.comfort_baseline == "passive_twin"
+    assert env.config["action_mode"] == "passive_offset" and env.comfort_baseline == "passive_twin"
+    assert env.comfort_weight_lateral == 4.0 and env.comfort_weight_vertical == 1.0
     assert env.config["track_class"] == "B"
     import gymnasium as gym
 
@@ -130,3 +131,26 @@ def test_v1_defaults_and_long_episodes_need_no_time_limit():
         if terminated or truncated:
             break
     assert steps == 30 and "episode_summary" in info
+
+
+@pytest.mark.parametrize("action", [-1.0, -0.3, 0.0, 0.5, 1.0])
+def test_passive_offset_realises_the_feasible_force_closest_to_passive_plus_offset(action):
+    env = make("MonorailSingleCar-v0", action_mode="passive_offset", track_class="B", episode_duration=1.0)
+    env.reset(seed=1)
+    a = np.full(env.action_space.shape, action, np.float32)
+    for _ in range(30):  # the 20 ms lag of the offset has settled
+        _, _, _, _, info = env.step(a)
+    sim = env.simulator
+    v = sim.outputs["damp_out"][env._ctrl_idx, K.DO_VREL]
+    p = sim.tables.damp_f[env._ctrl_idx]
+    offset = a * env.force_scale_N
+    np.testing.assert_allclose(info["commanded_damper_force_offset"], offset)
+    for i in range(len(v)):
+        desired = K.passive_damper_force.py_func(v[i], p[i, K.DF_C], p[i, K.DF_BLOW], p[i, K.DF_POST]) + offset[i]
+        args = (p[i, K.DF_C0_OFF], p[i, K.DF_C0_ON], p[i, K.DF_FC_OFF], p[i, K.DF_FC_MAX], p[i, K.DF_I0],
+                p[i, K.DF_IMAX], p[i, K.DF_V0])
+        f_min = K.mr_force_magnitude.py_func(v[i], 0.0, *args)
+        f_max = K.mr_force_magnitude.py_func(v[i], p[i, K.DF_IMAX], *args)
+        want = -desired if v[i] > 0 else desired  # magnitude in the dissipative sense
+        expected = -math.copysign(min(max(want, f_min), f_max), v[i])
+        assert info["realised_damper_force"][i] == pytest.approx(expected, rel=1e-6, abs=1e-6)
