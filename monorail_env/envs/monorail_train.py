@@ -115,8 +115,7 @@ def _read_track(track: str | os.PathLike[str]) -> dict[str, Any]:
 def _settling_diverged(cfg: Mapping[str, Any], exc: Exception) -> SimulationDiverged:
     return SimulationDiverged(
         f"the train diverged while settling into equilibrium (sim_dt = {cfg['sim_dt']} s, speed_kmh = "
-        f"{cfg['speed_kmh']}, track_class = {cfg['track_class']!r}): {exc}; the default vehicle was measured "
-        "stable up to sim_dt = 0.00125 s"
+        f"{cfg['speed_kmh']}, track_class = {cfg['track_class']!r}): {exc}"
     )
 
 

@@ -317,9 +317,11 @@ class TrainSimulator:
         mujoco.mj_step(self.model, self.data, nstep=int(n_steps))
         self.time_s += n_steps * self.sim_dt_s
         if not np.isfinite(self.data.qvel).all():
+            from .stability import divergence_hint
+
             raise SimulationDiverged(
-                f"state became non-finite at t = {self.time_s:.4f} s (speed {self.scenario.speed_kmh} km/h, "
-                f"sim_dt_s = {self.sim_dt_s}); try a smaller sim_dt_s"
+                f"state became non-finite at t = {self.time_s:.4f} s (speed {self.scenario.speed_kmh} km/h); "
+                f"{divergence_hint(self)}"
             )
 
     def measure_accelerations(self) -> tuple[np.ndarray, np.ndarray]:

@@ -28,18 +28,21 @@ MonorailSingleCar-v0:
 MonorailTrain-fast-v0:
   <<: *monorail-ppo
 
-# v1 (damping-ratio actions centred on passive, passive-twin comfort, the controller's sensors):
-# the env's own defaults, no env_kwargs; every damper is controlled.
+# v1 (actions added to the passive damper's force, passive-twin comfort, the controller's sensors):
+# the env's own defaults, no env_kwargs; one agent drives all 24 dampers. A low learning rate and a
+# KL target keep updates small (with lr 3e-4 the first v1 run moved approx_kl 0.12-0.35 per update).
+# The per-car variant, which learns faster: ppo_per_car.yml. docs/learning.md has the ablation.
 MonorailTrain-v1: &monorail-ppo-v1
   n_envs: 4
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 512            # x 4 envs = 2048 steps per update
   batch_size: 256
   gamma: 0.98             # 0.5 s horizon at ctrl_dt = 10 ms: a car-body half-period
   gae_lambda: 0.95
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-4
+  target_kl: 0.02
   ent_coef: 0.0
   clip_range: 0.2
   n_epochs: 10

@@ -24,7 +24,7 @@ MonorailSingleCar-v0:
 MonorailTrain-fast-v0:
   <<: *monorail-sac
 
-# v1: the env's own defaults (see ppo.yml).
+# v1: the env's own defaults (see ppo.yml). Not yet measured on v1 (docs/learning.md).
 MonorailTrain-v1: &monorail-sac-v1
   n_envs: 1
   n_timesteps: !!float 2e5
