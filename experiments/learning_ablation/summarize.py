@@ -4,7 +4,7 @@
 
 Each run folder (written by ``monorail train``; see run.sh) holds ``learning_curve.csv``: at every
 evaluation the held-out episodes' return and mean Sperling indices. Passive on the same held-out
-beams (the eval env seeded as ``monorail train`` seeds it, seed + 1 000 000) is simulated here, so
+beams (``monorail_env.agents.train.held_out_reference``) is simulated here, so
 every Δ is paired against passive. A folder whose run was stopped early is read from its staging
 folder (``.train.*``) and marked "stopped".
 
@@ -23,29 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-EVAL_SEED_OFFSET = 1_000_000
-
-
-def passive_on_eval_beams(seed: int, episodes: int) -> dict[str, float]:
-    """Mean lateral/vertical Sperling and max D2 of passive dampers on the runs' held-out beams."""
-    import gymnasium as gym
-
-    import monorail_env  # noqa: F401
-
-    env = gym.make("monorail_env:MonorailTrain-v1", action_mode="passive", comfort_baseline="none")
-    lat, vert, d2 = [], [], []
-    for e in range(episodes):
-        env.reset(seed=seed + EVAL_SEED_OFFSET if e == 0 else None)
-        while True:
-            *_, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
-            if terminated or truncated:
-                break
-        s = info["episode_summary"]
-        lat.append(np.mean(s["sperling_lateral"]))
-        vert.append(np.mean(s["sperling_vertical"]))
-        d2.append(np.max(s["d2_max"]))
-    return {"sperling_lateral": float(np.mean(lat)), "sperling_vertical": float(np.mean(vert)),
-            "d2_max": float(np.max(d2))}
+from monorail_env.agents.train import held_out_reference
 
 
 def read_run(folder: Path) -> tuple[pd.DataFrame, dict, bool]:
@@ -77,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         n_ep = int(curve.groupby("timesteps").size().iloc[0])
         key = (seed, n_ep)
         if key not in passive_cache:
-            passive_cache[key] = passive_on_eval_beams(seed, n_ep)
+            passive_cache[key] = held_out_reference("passive", seed, n_ep)
         ref = passive_cache[key]
         per_step = curve.groupby("timesteps")[["return", "sperling_lateral", "sperling_vertical", "d2_max"]].agg(
             {"return": "mean", "sperling_lateral": "mean", "sperling_vertical": "mean", "d2_max": "max"})

@@ -278,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="comma-separated controllers (see the module help)")
     parser.add_argument("--quick", action="store_true", help="only MonorailTrain-v0, 80 km/h, class B, AW0")
     parser.add_argument("--seeds", type=int, default=3, help="held-out irregularity seeds per scenario")
+    parser.add_argument("--speeds", default=None, help="only these grid speeds, e.g. 50,80 (km/h)")
+    parser.add_argument("--envs", default=None, help="only these grid envs, e.g. MonorailTrain-v0")
     parser.add_argument("--duration-s", type=float, default=20.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", default="runs/evaluate")
@@ -289,6 +291,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds < 1:
         parser.error(f"--seeds = {args.seeds}: must be >= 1")
     scenarios = quick_grid() if args.quick else full_grid()
+    if args.speeds:
+        try:
+            speeds = {float(v) for v in args.speeds.split(",")}
+        except ValueError:
+            parser.error(f"--speeds = {args.speeds!r}: expected numbers separated by commas")
+        scenarios = [sc for sc in scenarios if sc.speed_kmh in speeds]
+    if args.envs:
+        scenarios = [sc for sc in scenarios if sc.env_id in set(args.envs.split(","))]
+    if not scenarios:
+        parser.error(f"no grid scenario has --speeds {args.speeds} and --envs {args.envs}")
     seeds = [EVAL_SEED_BASE + i for i in range(args.seeds)]
     df, traces = evaluate(controllers, scenarios, seeds, args.duration_s, args.workers, not args.no_progress)
     out = Path(args.out)

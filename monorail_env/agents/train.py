@@ -183,6 +183,40 @@ def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, agen
     return HeldOutEvalCallback(eval_env, **kwargs)
 
 
+def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = "MonorailTrain-v1",
+                       env_kwargs: dict[str, Any] | None = None) -> dict[str, float]:
+    """A fixed controller ("passive" or a classical law of agents/controllers.yaml) on the held-out
+    beams of a ``train`` run with this seed (reseeded as its evaluation callback reseeds them):
+    mean lateral and vertical Sperling and the largest D2, for lines beside a learning curve."""
+    import gymnasium as gym
+
+    import monorail_env  # noqa: F401
+
+    from .classical import REQUIRED_ENV_KWARGS, ClassicalPolicy
+
+    kwargs = {**(env_kwargs or {}), "comfort_baseline": "none"}
+    kwargs.update({"action_mode": "passive"} if controller == "passive" else REQUIRED_ENV_KWARGS)
+    env = gym.make(f"monorail_env:{env_id}", **kwargs)
+    law = None if controller == "passive" else ClassicalPolicy(env, controller)
+    lat, vert, d2 = [], [], []
+    for e in range(episodes):
+        obs, _ = env.reset(seed=seed + EVAL_SEED_OFFSET if e == 0 else None)
+        if law is not None:
+            law.reset()
+        while True:
+            action = np.zeros(env.action_space.shape, np.float32) if law is None else law.predict(obs)[0]
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        sm = info["episode_summary"]
+        lat.append(np.mean(sm["sperling_lateral"]))
+        vert.append(np.mean(sm["sperling_vertical"]))
+        d2.append(np.max(sm["d2_max"]))
+    env.close()
+    return {"sperling_lateral": float(np.mean(lat)), "sperling_vertical": float(np.mean(vert)),
+            "d2_max": float(np.max(d2))}
+
+
 def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, seed: int = 0,
           conf_file: str | None = None, n_envs: int | None = None, eval_freq: int = 10_000,
           eval_episodes: int = 3, save_freq: int = 50_000, subproc: bool = False, progress: bool = True,

@@ -1,0 +1,129 @@
+"""Learning curves in the field's units: held-out Sperling and D2 against env steps, over training seeds.
+
+    python experiments/learning_curves.py \
+        --group "PPO, one agent per car=runs/final/ppo_per_car_s0,runs/final/ppo_per_car_s1,runs/final/ppo_per_car_s2" \
+        --group "PPO, one agent per train=runs/ablation/ppo_v1_offset_s0" --out docs/learning/curves
+
+Each run folder's ``learning_curve.csv`` (written by ``monorail train``) holds, at every
+evaluation, the episodes on that run's held-out beams. Passive and the tuned modal skyhook are run
+here on the same beams (``monorail_env.agents.train.held_out_reference``), so each curve is paired
+with them seed by seed: the plot shows Δ vs passive in %, the mean over a group's seeds and the
+band between its best and worst seed, with the modal skyhook as a dashed line.
+
+Writes ``curves.csv`` (one row per group, seed and evaluation), ``curves.md`` (the last evaluation
+of each group) and ``curves.png``; staged, then moved in whole.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from monorail_env.agents.train import held_out_reference
+
+LAW = "modal_skyhook"
+
+
+def _curve(folder: Path) -> tuple[pd.DataFrame, int, dict]:
+    path = folder / "learning_curve.csv"
+    if not path.is_file():
+        staged = sorted(folder.glob(".train.*/learning_curve.csv"))
+        if not staged:
+            raise FileNotFoundError(f"{folder}: no learning_curve.csv")
+        path = staged[-1]
+    info = json.loads((folder / "train_info.json").read_text()) if (folder / "train_info.json").is_file() else {}
+    record = json.loads((folder / "env_kwargs.json").read_text()) if (folder / "env_kwargs.json").is_file() else {}
+    seed = int(info.get("seed", folder.name.rsplit("_s", 1)[-1]))
+    return pd.read_csv(path), seed, record
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--group", action="append", required=True, help="NAME=run_folder[,run_folder...]")
+    parser.add_argument("--out", default="docs/learning/curves")
+    args = parser.parse_args(argv)
+    rows, refs = [], {}
+    for spec in args.group:
+        name, _, folders = spec.partition("=")
+        for folder in (Path(f) for f in folders.split(",") if f):
+            curve, seed, record = _curve(folder)
+            n_ep = int(curve.groupby("timesteps").size().iloc[0])
+            env_kwargs = {k: v for k, v in record.get("env_kwargs", {}).items() if k == "controlled_dampers"}
+            for ctrl in ("passive", LAW):
+                key = (ctrl, seed, n_ep)
+                if key not in refs:
+                    refs[key] = held_out_reference(ctrl, seed, n_ep, env_kwargs=env_kwargs)
+            ref, law = refs[("passive", seed, n_ep)], refs[(LAW, seed, n_ep)]
+            g = curve.groupby("timesteps").agg(sperling_lateral=("sperling_lateral", "mean"),
+                                               sperling_vertical=("sperling_vertical", "mean"),
+                                               d2_max=("d2_max", "max"))
+            for steps, r in g.iterrows():
+                rows.append({"group": name, "run": folder.name, "seed": seed, "timesteps": int(steps),
+                             "d_lateral_pct": 100 * (r.sperling_lateral / ref["sperling_lateral"] - 1),
+                             "d_vertical_pct": 100 * (r.sperling_vertical / ref["sperling_vertical"] - 1),
+                             "d2_max": r.d2_max, "passive_d2_max": ref["d2_max"],
+                             "law_d_lateral_pct": 100 * (law["sperling_lateral"] / ref["sperling_lateral"] - 1),
+                             "law_d_vertical_pct": 100 * (law["sperling_vertical"] / ref["sperling_vertical"] - 1)})
+    df = pd.DataFrame(rows)
+    last = df.loc[df.groupby(["group", "run"]).timesteps.idxmax()]
+    summary = last.groupby("group").agg(seeds=("seed", "count"), steps=("timesteps", "max"),
+                                        d_lateral_pct=("d_lateral_pct", "mean"),
+                                        d_lateral_worst_seed=("d_lateral_pct", "max"),
+                                        d_vertical_pct=("d_vertical_pct", "mean"),
+                                        d2_max=("d2_max", "max"), passive_d2_max=("passive_d2_max", "max"),
+                                        law_d_lateral_pct=("law_d_lateral_pct", "mean"),
+                                        law_d_vertical_pct=("law_d_vertical_pct", "mean")).reset_index()
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.2), sharex=True)
+    for i, (name, g) in enumerate(df.groupby("group", sort=False)):
+        colour = f"C{i}"
+        for ax, col in zip(axs, ("d_lateral_pct", "d_vertical_pct", "d2_max"), strict=True):
+            stats = g.groupby("timesteps")[col].agg(["mean", "min", "max"])
+            ax.plot(stats.index, stats["mean"], color=colour, label=f"{name} ({g.seed.nunique()} seeds)")
+            ax.fill_between(stats.index, stats["min"], stats["max"], color=colour, alpha=0.2)
+    law_lat, law_vert = df.law_d_lateral_pct.mean(), df.law_d_vertical_pct.mean()
+    for ax, line, label in ((axs[0], law_lat, "Δ lateral W vs passive (%)"),
+                            (axs[1], law_vert, "Δ vertical W vs passive (%)")):
+        ax.axhline(0.0, color="k", lw=0.8, label="passive")
+        ax.axhline(line, color="k", ls="--", lw=1.0, label="modal skyhook (tuned law)")
+        ax.set_ylabel(label)
+    axs[2].axhline(df.passive_d2_max.max(), color="k", lw=0.8, label="passive")
+    axs[2].set_ylabel("D2 max over the held-out episodes")
+    for ax in axs:
+        ax.set_xlabel("env steps (train steps)")
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=8)
+    fig.suptitle("MonorailTrain-v1, 80 km/h, class B, AW0: held-out beams, paired with passive")
+    fig.tight_layout()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        fig.savefig(stage / "curves.png", dpi=120)
+        plt.close(fig)
+        df.to_csv(stage / "curves.csv", index=False)
+        cmd = "python experiments/learning_curves.py " + " ".join(f'--group "{g}"' for g in args.group)
+        head = f"# Learning curves: the last evaluation of each group\n\n`{cmd} --out {args.out}`\n\n"
+        (stage / "curves.md").write_text(head + summary.to_markdown(index=False, floatfmt=".2f") + "\n")
+        out.mkdir(parents=True, exist_ok=True)
+        for f in ("curves.png", "curves.csv", "curves.md"):
+            os.replace(stage / f, out / f)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    print((out / "curves.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
