@@ -9,6 +9,9 @@ Controllers: ``passive`` (the hydraulic dampers), ``mr_off`` (MR dampers at zero
 of ``monorail_env.agents.laws.LAWS`` (classical, from the vehicle's own sensors; add ``@true`` for
 the simulator's exact velocities, an upper bound), ``ppo:<folder>`` / ``sac:<folder>`` (a run
 folder written by ``monorail train``; evaluated on the scenarios whose train length matches).
+
+Interrupted (Ctrl-C, a kill, a crash), the same command resumes: every finished episode is kept in
+``DIR/.evaluate_cache`` (``monorail_env.resume``) until the outputs are written whole.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..resume import JobCache
 from . import laws
 
 #: Held-out evaluation seeds start here (training uses seeds below EVAL_SEED_OFFSET of train.py).
@@ -142,8 +146,23 @@ def _job(args: tuple[str, Scenario, int, float, bool]) -> dict[str, Any]:
     return run_episode(*args)
 
 
+def _inputs_digest(controller: str) -> str:
+    """What a controller's episodes depend on besides the job: a policy folder's or the gains' bytes."""
+    from ..resume import file_digest
+    from .classical import gains_file
+
+    kind, _, rest = controller.partition(":")
+    if kind in ("ppo", "sac"):
+        return file_digest(Path(rest)) if Path(rest).is_dir() else file_digest(Path(rest).parent)
+    if controller.split("@")[0] in laws.LAWS:
+        return file_digest(gains_file())
+    return ""
+
+
 def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int], duration_s: float,
-             workers: int, progress: bool = True) -> tuple[pd.DataFrame, dict[str, Any]]:
+             workers: int, progress: bool = True, cache: Any = None) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Every (controller, scenario, seed) episode; with a ``resume.JobCache``, finished episodes are
+    taken from it and new ones stored in it as they finish, so an interrupted run can resume."""
     from tqdm.auto import tqdm
 
     fits = {}
@@ -153,7 +172,7 @@ def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int]
             from .train import load_policy
 
             rec = load_policy(ctrl.split(":", 1)[1])[2]
-            n = {"MonorailSingleCar-v0": 1}.get(rec["env_id"], rec["env_kwargs"].get("n_cars", 4))
+            n = 1 if rec["env_id"].startswith("MonorailSingleCar-") else rec["env_kwargs"].get("n_cars", 4)
         fits[ctrl] = n
     jobs = []
     for ctrl, sc, seed in itertools.product(controllers, scenarios, seeds):
@@ -167,19 +186,33 @@ def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int]
     results, traces = [], {}
     bar = tqdm(total=len(jobs) + len(psd_jobs), desc="evaluate: episodes", unit="ep", disable=not progress)
     everything = jobs + psd_jobs
-    if workers <= 1:
-        outs = []
-        for j in everything:
-            outs.append((j, _job(j)))
+    digests = {c: _inputs_digest(c) for c in controllers}
+    outs, todo = [], []
+    for j in everything:
+        done = cache.get((j, digests[j[0]])) if cache is not None else None
+        if done is not None:
+            outs.append((j, done))
             bar.update(1)
+        else:
+            todo.append(j)
+
+    def finished(j, out):
+        if cache is not None:
+            cache.put((j, digests[j[0]]), out)
+        outs.append((j, out))
+        bar.update(1)
+
+    if workers <= 1:
+        for j in todo:
+            finished(j, _job(j))
     else:
-        outs = []
         with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            futs = {pool.submit(_job, j): j for j in everything}
+            futs = {pool.submit(_job, j): j for j in todo}
             for f in as_completed(futs):
-                outs.append((futs[f], f.result()))
-                bar.update(1)
+                finished(futs[f], f.result())
     bar.close()
+    order = {j: i for i, j in enumerate(everything)}
+    outs.sort(key=lambda jo: order[jo[0]])  # the same table whatever order the episodes finished in
     for job, out in outs:
         if job[4]:
             traces[job[0]] = (out["trace"], out["dt"])
@@ -302,9 +335,13 @@ def main(argv: list[str] | None = None) -> int:
     if not scenarios:
         parser.error(f"no grid scenario has --speeds {args.speeds} and --envs {args.envs}")
     seeds = [EVAL_SEED_BASE + i for i in range(args.seeds)]
-    df, traces = evaluate(controllers, scenarios, seeds, args.duration_s, args.workers, not args.no_progress)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    cache = JobCache(out / ".evaluate_cache")
+    if len(cache):
+        print(f"resuming: {len(cache)} finished episodes in {cache.folder}")
+    df, traces = evaluate(controllers, scenarios, seeds, args.duration_s, args.workers, not args.no_progress,
+                          cache=cache)
     with tempfile.TemporaryDirectory(dir=out) as stage:
         st = Path(stage)
         df.to_csv(st / "evaluation.csv", index=False)
@@ -315,6 +352,7 @@ def main(argv: list[str] | None = None) -> int:
             os.replace(p, out / p.name)
         os.replace(st / "evaluation.csv", out / "evaluation.csv")
         os.replace(st / "evaluation.md", out / "evaluation.md")
+    cache.clear()  # the outputs are complete: a rerun starts afresh
     mean = df.groupby("controller")[["sperling_lateral", "sperling_vertical", "d2_max"]].mean()
     print(mean.to_string(float_format=lambda x: f"{x:.3f}"))
     print(f"wrote {out / 'evaluation.csv'}, {out / 'evaluation.md'} and the plots")

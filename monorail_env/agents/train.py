@@ -15,6 +15,7 @@ import ast
 import json
 import os
 import platform
+import re
 import shutil
 import sys
 import tempfile
@@ -145,6 +146,8 @@ def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, agen
     class HeldOutEvalCallback(EvalCallback):
         def _on_training_start(self) -> None:
             self._summaries: list[dict[str, Any]] = []
+            if self.num_timesteps > 0:  # a resumed run: its curve so far is on disk already
+                return
             if self.model.get_vec_normalize_env() is not None:
                 sync_envs_normalization(self.training_env, self.eval_env)
             self.eval_env.seed(eval_seed)
@@ -178,9 +181,26 @@ def held_out_eval_callback(eval_env: Any, curve_path: Path, eval_seed: int, agen
                      "d2_max": float(np.max(sm["d2_max"]))}
                     for i, (r, sm) in enumerate(zip(rewards, self._summaries, strict=False))]
             self._summaries = []
-            pd.DataFrame(rows).to_csv(curve_path, mode="a", header=not curve_path.exists(), index=False)
+            # the whole curve rewritten and moved into place: a kill never leaves half a line
+            old = pd.read_csv(curve_path) if curve_path.is_file() else None
+            new = pd.DataFrame(rows)
+            if old is not None:
+                new = pd.concat([old[old.timesteps < new.timesteps.min()], new], ignore_index=True)
+            tmp = curve_path.with_name(f".{curve_path.name}.tmp")
+            new.to_csv(tmp, index=False)
+            os.replace(tmp, curve_path)
 
     return HeldOutEvalCallback(eval_env, **kwargs)
+
+
+def latest_checkpoint(folder: Path, prefix: str) -> tuple[Path, int] | None:
+    """The newest ``<prefix>_<steps>_steps.zip`` of CheckpointCallback in ``folder``, with its steps."""
+    best = None
+    for path in folder.glob(f"{prefix}_*_steps.zip"):
+        m = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.zip", path.name)
+        if m and (best is None or int(m[1]) > best[1]):
+            best = (path, int(m[1]))
+    return best
 
 
 def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = "MonorailTrain-v1",
@@ -252,22 +272,59 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     algo_kwargs = {k: v for k, v in hp.items() if k not in NON_ALGO_KEYS}
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     out.mkdir(parents=True, exist_ok=True)
+    for stale in out.glob(".train.*"):  # staging folders of a run that was killed
+        shutil.rmtree(stale, ignore_errors=True)
+    ckpt_dir, state = out / "checkpoints", out / ".train_state"
+    prefix = f"{algo}_{env_id}"
+    resume_from = latest_checkpoint(ckpt_dir, prefix) if not (out / "model.zip").exists() else None
+    if resume_from is None:  # a fresh run: nothing of an earlier one may mix into it
+        shutil.rmtree(ckpt_dir, ignore_errors=True)
+        shutil.rmtree(state, ignore_errors=True)
+    state.mkdir(exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".train.", dir=out))
-    model = cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0,
-                tensorboard_log=str(out / "tb"), **algo_kwargs)
+    wall_before = 0.0
+    if resume_from is not None:
+        steps_done = resume_from[1]
+        model = cls.load(resume_from[0], env=env, device="cpu", tensorboard_log=str(out / "tb"))
+        if normalize:
+            saved = VecNormalize.load(str(ckpt_dir / f"{prefix}_vecnormalize_{steps_done}_steps.pkl"), env.venv)
+            env.obs_rms, env.ret_rms = saved.obs_rms, saved.ret_rms
+        buffer = ckpt_dir / f"{prefix}_replay_buffer_{steps_done}_steps.pkl"
+        if algo == "sac" and buffer.is_file():
+            model.load_replay_buffer(buffer)
+        if (state / "wall_time_s").is_file():
+            wall_before = float((state / "wall_time_s").read_text())
+        print(f"resuming from {resume_from[0].name} ({steps_done // agents_per_episode} of {total} steps)")
+    else:
+        model = cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0,
+                    tensorboard_log=str(out / "tb"), **algo_kwargs)
+
+    class WallClock(CheckpointCallback):
+        """Checkpoints (model, VecNormalize, SAC's replay buffer) plus the wall time spent so far."""
+
+        def _on_step(self) -> bool:
+            keep_going = super()._on_step()
+            if self.n_calls % self.save_freq == 0:
+                tmp = state / ".wall_time_s.tmp"
+                tmp.write_text(f"{wall_before + time.perf_counter() - t0:.3f}")
+                os.replace(tmp, state / "wall_time_s")
+            return keep_going
+
     callbacks = [
-        held_out_eval_callback(eval_env, stage / "learning_curve.csv", seed + EVAL_SEED_OFFSET, agents_per_episode,
+        held_out_eval_callback(eval_env, state / "learning_curve.csv", seed + EVAL_SEED_OFFSET, agents_per_episode,
                                n_eval_episodes=eval_episodes, eval_freq=max(1, eval_freq // n),
                                best_model_save_path=str(stage), log_path=str(stage), deterministic=True, verbose=0),
-        CheckpointCallback(save_freq=max(1, save_freq // n), save_path=str(out / "checkpoints"),
-                           name_prefix=f"{algo}_{env_id}", save_vecnormalize=bool(normalize)),
+        WallClock(save_freq=max(1, save_freq // n), save_path=str(ckpt_dir), name_prefix=prefix,
+                  save_vecnormalize=bool(normalize), save_replay_buffer=algo == "sac"),
     ]
     t0 = time.perf_counter()
     try:
-        model.learn(total_timesteps=total * agents_per_episode, callback=CallbackList(callbacks),
-                    progress_bar=progress,
-                    tb_log_name=f"{algo}_{env_id}")
-        wall = time.perf_counter() - t0
+        remaining = total * agents_per_episode - (model.num_timesteps if resume_from is not None else 0)
+        model.learn(total_timesteps=max(remaining, 0), callback=CallbackList(callbacks), progress_bar=progress,
+                    tb_log_name=prefix, reset_num_timesteps=resume_from is None)
+        wall = wall_before + time.perf_counter() - t0
+        if (state / "learning_curve.csv").is_file():
+            shutil.copy2(state / "learning_curve.csv", stage / "learning_curve.csv")
         model.save(stage / "model.zip")
         if normalize:
             env.save(str(stage / "vecnormalize.pkl"))
@@ -276,6 +333,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
         info = {
             "algo": algo, "env_id": env_id, "timesteps": total, "seed": seed, "n_envs": n,
             "wall_time_s": wall, "steps_per_s": total / wall, "command": " ".join(sys.argv),
+            "resumed_from": resume_from[0].name if resume_from is not None else None,
             "hyperparams": {k: (str(v) if not isinstance(v, int | float | str | bool | type(None)) else v)
                             for k, v in hp.items()},
             "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
@@ -284,6 +342,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
         (stage / "train_info.json").write_text(json.dumps(info, indent=2))
         for p in stage.iterdir():
             os.replace(p, out / p.name)
+        shutil.rmtree(state, ignore_errors=True)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
         env.close()

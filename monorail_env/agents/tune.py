@@ -10,8 +10,10 @@ Two searches: ``--search grid`` scores every combination of the gains scaled by 
 (fine for the two- to four-gain laws); ``--search coordinate`` (for the modal law's seven gains)
 tries each gain scaled up and down by ``--step`` (lengths in m: shifted by ``--shift-m``), moves to
 the best admissible improvement of each round and halves the steps when there is none. Prints the
-table; ``--write`` stores the best gains for the law in the gains file (``$MONORAIL_GAINS_FILE``
-or agents/controllers.yaml), so a per-scenario file can be written and used through that variable.
+table and writes it to ``--out``/candidates_<law>.csv; ``--write`` stores the best gains for the law
+in the gains file (``$MONORAIL_GAINS_FILE`` or agents/controllers.yaml, replaced whole), so a
+per-scenario file can be written and used through that variable. Interrupted, the same command
+resumes: every scored episode is kept in ``--out``/.tune_cache_<law> until the table is written.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +29,7 @@ import pandas as pd
 import yaml
 from tqdm.auto import tqdm
 
+from ..resume import JobCache
 from .classical import gains_file, load_gains
 from .evaluate import EVAL_SEED_BASE, Scenario, run_episode
 
@@ -43,11 +47,27 @@ def tunable_keys(gains: GainSet) -> list[tuple[str, str]]:
             if k.startswith("c") or k == "gain" or k.endswith("_m")]
 
 
+#: Where scored candidates are kept while a search runs (``monorail_env.resume.JobCache``), so that an
+#: interrupted ``monorail tune`` resumes; None: no cache (the functions' default, as in the tests).
+CACHE: JobCache | None = None
+
+
+def _episode_rows(controller: str, scenario: Scenario, seed: int, duration_s: float,
+                  gains: GainSet | None) -> list[dict]:
+    key = ("tune", controller, scenario, seed, duration_s, gains)
+    rows = CACHE.get(key) if CACHE is not None else None
+    if rows is None:
+        rows = run_episode(controller, scenario, seed, duration_s, gains=gains)["rows"]
+        if CACHE is not None:
+            CACHE.put(key, rows)
+    return rows
+
+
 def score_gains(controller: str, scenario: Scenario, seeds: list[int], duration_s: float,
                 gains: GainSet | None = None) -> dict[str, float | bool]:
     """Mean lateral and vertical Sperling, worst D2 and any termination of ``controller`` (a law
     with ``gains``, or passive) over ``seeds``."""
-    flat = [r for s in seeds for r in run_episode(controller, scenario, s, duration_s, gains=gains)["rows"]]
+    flat = [r for s in seeds for r in _episode_rows(controller, scenario, s, duration_s, gains)]
     return {"sperling_lateral": float(np.mean([r["sperling_lateral"] for r in flat])),
             "sperling_vertical": float(np.mean([r["sperling_vertical"] for r in flat])),
             "d2_max": float(max(r["d2_max"] for r in flat)),
@@ -139,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--step", type=float, default=1.6, help="coordinate: first gain factor")
     parser.add_argument("--shift-m", type=float, default=0.7, help="coordinate: first shift of lengths (m)")
     parser.add_argument("--write", action="store_true", help="store the best admissible gains in the gains file")
+    parser.add_argument("--out", default="runs/tune", help="folder for candidates.csv (and the resume cache)")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     if args.seeds < 1:
@@ -148,13 +169,30 @@ def main(argv: list[str] | None = None) -> int:
     scenario = Scenario(args.env, args.speed_kmh, args.track_class, args.load_case)
     seeds = [EVAL_SEED_BASE + TUNING_SEED_OFFSET + i for i in range(args.seeds)]
     path = gains_file()
-    if args.search == "grid":
-        factors = tuple(float(x) for x in args.factors.split(","))
-        df = tune(args.law, scenario, seeds, args.duration_s, factors, path, args.objective, not args.no_progress)
-    else:
-        df = coordinate_search(args.law, scenario, seeds, args.duration_s, path, args.iterations, args.step,
-                               args.shift_m, args.objective, not args.no_progress)
+    global CACHE
+    out = Path(args.out)
+    CACHE = JobCache(out / f".tune_cache_{args.law}")
+    if len(CACHE):
+        print(f"resuming: {len(CACHE)} scored episodes in {CACHE.folder}")
+    try:
+        if args.search == "grid":
+            factors = tuple(float(x) for x in args.factors.split(","))
+            df = tune(args.law, scenario, seeds, args.duration_s, factors, path, args.objective,
+                      not args.no_progress)
+        else:
+            df = coordinate_search(args.law, scenario, seeds, args.duration_s, path, args.iterations, args.step,
+                                   args.shift_m, args.objective, not args.no_progress)
+    except BaseException:
+        CACHE = None  # the scored episodes stay on disk for the rerun
+        raise
     print(df.head(20).to_string(float_format=lambda x: f"{x:.4g}"))
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / f".candidates_{args.law}.csv.tmp"
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, out / f"candidates_{args.law}.csv")
+    CACHE.clear()
+    CACHE = None
+    print(f"wrote {out / f'candidates_{args.law}.csv'}")
     best = df[df["admissible"]]
     if args.write and not best.empty:
         data = load_gains(path)
@@ -162,7 +200,9 @@ def main(argv: list[str] | None = None) -> int:
             if "." in col:
                 g, k = col.split(".", 1)
                 data[args.law][g][k] = float(best.iloc[0][col])
-        path.write_text(yaml.safe_dump(data, sort_keys=False))
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(yaml.safe_dump(data, sort_keys=False))
+        os.replace(tmp, path)  # never a half-written gains file
         print(f"wrote the best gains for {args.law} to {path}")
     elif args.write:
         print("no admissible gains found: the gains file is unchanged")

@@ -4,7 +4,8 @@ Runs every job of the plan (single car and four-car train, straight beam at 20-8
 irregularity seeds, and the R100 curve), spread over the cores, then writes into DIR: the figures
 (fig9_psd.png, fig10_sperling.png, fig11_running_wheels.png, fig12_stabilizing_wheels.png), the
 tables (sperling.csv, overturning.csv, claims.csv, sensitivity.csv) and report.md. Everything is
-written to a staging folder first and moved into DIR only when complete.
+written to a staging folder first and moved into DIR only when complete. Interrupted, the same
+command resumes: finished simulations are kept in DIR/.reproduce_cache until then.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
+from ..resume import JobCache, file_digest
 from .analysis import (
     evaluate_claims,
     mean_psd,
@@ -39,29 +41,42 @@ OUTPUT_FILES = ("report.md", "sperling.csv", "overturning.csv", "claims.csv", "s
                 "fig9_psd.png", "fig10_sperling.png", "fig11_running_wheels.png", "fig12_stabilizing_wheels.png")
 
 
-def run_plan(plan: ReproductionPlan, workers: int, progress: bool = True) -> list[dict[str, Any]]:
+def run_plan(plan: ReproductionPlan, workers: int, progress: bool = True,
+             cache: JobCache | None = None) -> list[dict[str, Any]]:
+    """Every job of the plan, in the plan's order; with a cache, finished jobs come from it and new
+    ones go into it as they finish (``monorail_env.resume``)."""
     jobs = plan.jobs()
+    vehicle_digest = file_digest(Path(plan.vehicle)) if plan.vehicle and Path(plan.vehicle).is_file() else ""
+    key = {id(j): (j, vehicle_digest) for j in jobs}
+    done = {id(j): cache.get(key[id(j)]) for j in jobs} if cache is not None else {}
+    todo = [j for j in jobs if done.get(id(j)) is None]
     # longest jobs first so the pool stays busy to the end
-    jobs.sort(key=lambda j: -getattr(j, "n_cars", 1) * (getattr(j, "duration_s", 60.0) or 60.0))
-    results: list[dict[str, Any]] = []
-    bar = tqdm(total=len(jobs), desc="reproduce: simulations", unit="run", disable=not progress)
+    todo.sort(key=lambda j: -getattr(j, "n_cars", 1) * (getattr(j, "duration_s", 60.0) or 60.0))
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="reproduce: simulations", unit="run",
+               disable=not progress)
+
+    def finished(job, result):
+        if cache is not None:
+            cache.put(key[id(job)], result)
+        done[id(job)] = result
+        bar.update(1)
+
     if workers <= 1:
-        for job in jobs:
-            results.append(run_job(job))
-            bar.update(1)
+        for job in todo:
+            finished(job, run_job(job))
     else:
         with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = [pool.submit(run_job, job) for job in jobs]
+            futures = {pool.submit(run_job, job): job for job in todo}
             for fut in as_completed(futures):
-                results.append(fut.result())
-                bar.update(1)
+                finished(futures[fut], fut.result())
     bar.close()
-    return results
+    return [done[id(j)] for j in jobs]
 
 
 def reproduce(out: Path, plan: ReproductionPlan, workers: int, progress: bool = True) -> dict[str, Path]:
     t0 = time.perf_counter()
-    results = run_plan(plan, workers, progress)
+    cache = JobCache(out / ".reproduce_cache")
+    results = run_plan(plan, workers, progress, cache)
     start = plan.start_position_m(plan.curve_scenario)
     calibration = calibrate_curve_speed(paper_claims()["claims"]["C9"]["single"], plan.curve_scenario, start,
                                         vehicle=plan.vehicle)
@@ -93,6 +108,7 @@ def reproduce(out: Path, plan: ReproductionPlan, workers: int, progress: bool = 
         out.mkdir(parents=True, exist_ok=True)
         for name in OUTPUT_FILES:
             os.replace(stage / name, out / name)
+        cache.clear()  # the outputs are complete: a rerun starts afresh
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {name: out / name for name in OUTPUT_FILES}

@@ -35,7 +35,8 @@ def test_tune_write_stores_the_best_gains(private_gains, capsys):
     path = private_gains
     before = load_gains(path)["add"]
     assert main(["--law", "add", "--env", "MonorailSingleCar-v0", "--speed-kmh", "60", "--track-class", "A",
-                 "--seeds", "1", "--duration-s", "2", "--factors", "1.0,2.0", "--write"]) == 0
+                 "--seeds", "1", "--duration-s", "2", "--factors", "1.0,2.0", "--write",
+                 "--out", str(private_gains.parent / "out")]) == 0
     after = yaml.safe_load(path.read_text())["add"]
     assert set(after) == set(before)
     for group in ("lateral", "vertical"):
@@ -68,7 +69,8 @@ def test_tune_cli_coordinate_search_writes_admissible_gains(private_gains, capsy
     before = load_gains(path)["skyhook"]
     assert main(["--law", "skyhook", "--env", "MonorailSingleCar-v0", "--speed-kmh", "60", "--track-class", "A",
                  "--seeds", "1", "--duration-s", "2", "--search", "coordinate", "--iterations", "1",
-                 "--step", "2", "--objective", "lateral", "--write", "--no-progress"]) == 0
+                 "--step", "2", "--objective", "lateral", "--write", "--no-progress",
+                 "--out", str(private_gains.parent / "out")]) == 0
     out = capsys.readouterr().out
     after = load_gains(path)["skyhook"]
     if "wrote the best gains" in out:  # at most one gain moved, by the step
