@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 import os
-import shutil
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -32,6 +30,7 @@ from tqdm.auto import tqdm
 from monorail_env.physics.simulator import SimulationDiverged
 from monorail_env.reproduction.jobs import CurveJob, StraightJob, run_curve, run_straight
 from monorail_env.reproduction.plan import ReproductionPlan
+from monorail_env.resume import staged_outputs
 
 #: Joint rotational stiffness grid (N m/rad) and the axis sets scanned; other axes stay at the default.
 STIFFNESS_GRID = (1e4, 1e5, 1e6, 3e6, 1e7, 3e7, 1e8)
@@ -129,9 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
 
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_outputs(out) as stage:
         scan.to_csv(stage / "scan.csv", index=False)
         summary.to_csv(stage / "summary.csv", index=False)
         lines = ["# Coupler joint stiffness scan\n",
@@ -154,11 +151,6 @@ def main(argv: list[str] | None = None) -> int:
         fig.tight_layout()
         fig.savefig(stage / "scan.png", dpi=120)
         plt.close(fig)
-        out.mkdir(parents=True, exist_ok=True)
-        for name in ("scan.csv", "summary.csv", "summary.md", "scan.png"):
-            os.replace(stage / name, out / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     print((out / "summary.md").read_text())
     return 0
 

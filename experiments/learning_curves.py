@@ -18,14 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import pandas as pd
 
 from monorail_env.agents.train import held_out_reference
+from monorail_env.resume import staged_outputs
 
 LAW = "modal_skyhook"
 
@@ -107,20 +105,13 @@ def main(argv: list[str] | None = None) -> int:
     fig.suptitle("MonorailTrain-v1, 80 km/h, class B, AW0: held-out beams, paired with passive")
     fig.tight_layout()
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_outputs(out) as stage:
         fig.savefig(stage / "curves.png", dpi=120)
         plt.close(fig)
         df.to_csv(stage / "curves.csv", index=False)
         cmd = "python experiments/learning_curves.py " + " ".join(f'--group "{g}"' for g in args.group)
         head = f"# Learning curves: the last evaluation of each group\n\n`{cmd} --out {args.out}`\n\n"
         (stage / "curves.md").write_text(head + summary.to_markdown(index=False, floatfmt=".2f") + "\n")
-        out.mkdir(parents=True, exist_ok=True)
-        for f in ("curves.png", "curves.csv", "curves.md"):
-            os.replace(stage / f, out / f)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     print((out / "curves.md").read_text())
     return 0
 

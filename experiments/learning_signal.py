@@ -24,15 +24,14 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 import os
-import shutil
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
+
+from monorail_env.resume import staged_outputs
 
 SEED_BASE = 3_000_000
 SCENARIO = {"speed_kmh": 80.0, "track_class": "B", "load_case": "AW0", "episode_duration": 20.0}
@@ -179,18 +178,10 @@ def main(argv: list[str] | None = None) -> int:
               f"| mean abs return change from one step at -1 | "
               f"{one[one.lateral_action < 0].return_change.abs().mean():.2f} |",
               f"| mean abs change of the next step's reward | {one.next_step_reward_change.abs().mean():.3f} |", ""]
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_outputs(args.out) as stage:
         returns.to_csv(stage / "returns.csv", index=False)
         one.to_csv(stage / "one_action.csv", index=False)
         (stage / "summary.md").write_text("\n".join(lines))
-        out.mkdir(parents=True, exist_ok=True)
-        for name in ("returns.csv", "one_action.csv", "summary.md"):
-            os.replace(stage / name, out / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     print("\n".join(lines))
     return 0
 

@@ -131,3 +131,17 @@ def test_tune_interrupted_and_resumed_scores_the_same(tmp_path, monkeypatch):
     monkeypatch.setattr(tune, "run_episode", real)
     assert len(tune.CACHE) == 1
     assert tune.score_gains("skyhook", scenario, [7, 8], 1.0) == clean
+
+
+def test_staged_outputs_are_moved_in_whole_or_not_at_all(tmp_path):
+    from monorail_env.resume import staged_outputs
+
+    out = tmp_path / "out"
+    with pytest.raises(_Stop), staged_outputs(out) as stage:
+        (stage / "a.csv").write_text("new")
+        raise _Stop
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    with staged_outputs(out) as stage:
+        (stage / "a.csv").write_text("new")
+        (stage / "b.md").write_text("new")
+    assert sorted(p.name for p in out.iterdir()) == ["a.csv", "b.md"] and len(list(tmp_path.iterdir())) == 1

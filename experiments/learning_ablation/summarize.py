@@ -15,15 +15,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from monorail_env.agents.train import held_out_reference
+from monorail_env.resume import staged_outputs
 
 
 def read_run(folder: Path) -> tuple[pd.DataFrame, dict, bool]:
@@ -70,10 +68,7 @@ def main(argv: list[str] | None = None) -> int:
                      "final_d2_max": last.d2_max, "best_d_lateral_pct": best.d_lateral_pct,
                      "best_at_steps": int(best.name), "wall_time_s": info.get("wall_time_s", np.nan)})
     table = pd.DataFrame(rows)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_outputs(args.out) as stage:
         table.to_csv(stage / "ablation.csv", index=False)
         lines = ["# PPO ablation on MonorailTrain-v1 (80 km/h, class B, AW0; held-out beams, paired with passive)",
                  "", f"`python experiments/learning_ablation/summarize.py {' '.join(map(str, args.runs))} "
@@ -96,11 +91,6 @@ def main(argv: list[str] | None = None) -> int:
         fig.tight_layout()
         fig.savefig(stage / "curves.png", dpi=120)
         plt.close(fig)
-        out.mkdir(parents=True, exist_ok=True)
-        for f in ("ablation.csv", "ablation.md", "curves.png"):
-            os.replace(stage / f, out / f)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     print("\n".join(lines))
     return 0
 

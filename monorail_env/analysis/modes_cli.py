@@ -12,17 +12,13 @@ that moves most). Files are staged and moved in whole.
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 from ..config import LOAD_CASES, ConfigError, load_scenario
 from ..config.schema import DEFAULT_VEHICLE, MAX_CARS
 from ..physics.simulator import TrainSimulator
+from ..resume import staged_outputs
 from .linear import linearize, modes
-
-OUTPUT_FILES = ("modes.csv", "modes.md", "modes.png")
 
 
 def mode_table(n_cars: int, speed_kmh: float, load_case: str = "AW0", vehicle: str = DEFAULT_VEHICLE,
@@ -83,17 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         parser.error(str(exc))
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_outputs(out) as stage:
         df.to_csv(stage / "modes.csv", index_label="mode")
         (stage / "modes.md").write_text(_markdown(df, args))
         _figure(df, stage / "modes.png")
-        out.mkdir(parents=True, exist_ok=True)
-        for name in OUTPUT_FILES:
-            os.replace(stage / name, out / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     print((out / "modes.md").read_text())
     return 0
 

@@ -56,3 +56,20 @@ def test_implausible_scenario_values_are_refused():
     # the shipped files are all inside the limits
     for name in ("paper_straight", "paper_curve", "curve_r100", "single_car_80kmh_class_a", "train_80kmh_class_a"):
         load_scenario(name)
+
+
+def test_missing_keys_take_their_documented_defaults(tmp_path):
+    """Decided: scenario and track keys are optional (n_cars 4, layout straight); vehicle keys are not."""
+    sc_file = tmp_path / "sc.yaml"
+    sc_file.write_text("speed_kmh: 40.0\n")
+    sc = load_scenario(sc_file)
+    assert sc.n_cars == 4 and sc.speed_kmh == 40.0
+    track = read_config("track", _write(tmp_path / "t.yaml", "length_m: 500.0\n"), "track")
+    assert load_scenario(None, overrides={"track": track}).track.layout == "straight"
+    with pytest.raises(ConfigError, match="missing required key"):
+        load_vehicle(_write(tmp_path / "v.yaml", "bogie: {}\n"))
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
