@@ -145,3 +145,39 @@ def test_staged_outputs_are_moved_in_whole_or_not_at_all(tmp_path):
         (stage / "a.csv").write_text("new")
         (stage / "b.md").write_text("new")
     assert sorted(p.name for p in out.iterdir()) == ["a.csv", "b.md"] and len(list(tmp_path.iterdir())) == 1
+
+
+@pytest.mark.slow
+def test_reproduce_killed_and_rerun_equals_an_uninterrupted_run(tmp_path):
+    cmd = [sys.executable, "-m", "monorail_env.cli", "reproduce", "--quick", "--workers", "1", "--no-progress"]
+    killed = tmp_path / "killed"
+    _run_until_cached([*cmd, "--out", str(killed)], killed / ".reproduce_cache", 4)
+    assert not (killed / "report.md").exists()
+    subprocess.run([*cmd, "--out", str(killed)], cwd=REPO, check=True, capture_output=True)
+    clean = tmp_path / "clean"
+    subprocess.run([*cmd, "--out", str(clean)], cwd=REPO, check=True, capture_output=True)
+    for name in ("sperling.csv", "overturning.csv", "claims.csv"):
+        pd.testing.assert_frame_equal(pd.read_csv(killed / name), pd.read_csv(clean / name))
+    assert not (killed / ".reproduce_cache").exists()
+
+
+@pytest.mark.slow
+def test_tune_killed_and_rerun_equals_an_uninterrupted_run(tmp_path, monkeypatch):
+    import shutil
+
+    from monorail_env.agents.classical import gains_file
+
+    gains = tmp_path / "controllers.yaml"
+    shutil.copy(gains_file(), gains)
+    env = {**os.environ, "MONORAIL_GAINS_FILE": str(gains)}
+    cmd = [sys.executable, "-m", "monorail_env.cli", "tune", "--law", "add", "--env", "MonorailSingleCar-v0",
+           "--speed-kmh", "60", "--track-class", "A", "--seeds", "1", "--duration-s", "2", "--factors", "1.0,2.0",
+           "--no-progress"]
+    killed = tmp_path / "killed"
+    monkeypatch.setenv("MONORAIL_GAINS_FILE", str(gains))
+    _run_until_cached([*cmd, "--out", str(killed)], killed / ".tune_cache_add", 2)
+    assert not (killed / "candidates_add.csv").exists()
+    subprocess.run([*cmd, "--out", str(killed)], cwd=REPO, check=True, capture_output=True, env=env)
+    clean = tmp_path / "clean"
+    subprocess.run([*cmd, "--out", str(clean)], cwd=REPO, check=True, capture_output=True, env=env)
+    pd.testing.assert_frame_equal(pd.read_csv(killed / "candidates_add.csv"), pd.read_csv(clean / "candidates_add.csv"))
