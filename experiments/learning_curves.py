@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append({"group": name, "run": folder.name, "seed": seed, "timesteps": int(steps),
                              "d_lateral_pct": 100 * (r.sperling_lateral / ref["sperling_lateral"] - 1),
                              "d_vertical_pct": 100 * (r.sperling_vertical / ref["sperling_vertical"] - 1),
-                             "d2_max": r.d2_max, "passive_d2_max": ref["d2_max"],
+                             "d2_max": r.d2_max, "passive_d2_max": ref["d2_max"], "d_d2_max": r.d2_max - ref["d2_max"],
                              "law_d_lateral_pct": 100 * (law["sperling_lateral"] / ref["sperling_lateral"] - 1),
                              "law_d_vertical_pct": 100 * (law["sperling_vertical"] / ref["sperling_vertical"] - 1)})
     df = pd.DataFrame(rows)
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     fig, axs = plt.subplots(1, 3, figsize=(15, 4.2), sharex=True)
     for i, (name, g) in enumerate(df.groupby("group", sort=False)):
         colour = f"C{i}"
-        for ax, col in zip(axs, ("d_lateral_pct", "d_vertical_pct", "d2_max"), strict=True):
+        for ax, col in zip(axs, ("d_lateral_pct", "d_vertical_pct", "d_d2_max"), strict=True):
             stats = g.groupby("timesteps")[col].agg(["mean", "min", "max"])
             ax.plot(stats.index, stats["mean"], color=colour, label=f"{name} ({g.seed.nunique()} seeds)")
             ax.fill_between(stats.index, stats["min"], stats["max"], color=colour, alpha=0.2)
@@ -96,8 +96,8 @@ def main(argv: list[str] | None = None) -> int:
         ax.axhline(0.0, color="k", lw=0.8, label="passive")
         ax.axhline(line, color="k", ls="--", lw=1.0, label="modal skyhook (tuned law)")
         ax.set_ylabel(label)
-    axs[2].axhline(df.passive_d2_max.max(), color="k", lw=0.8, label="passive")
-    axs[2].set_ylabel("D2 max over the held-out episodes")
+    axs[2].axhline(0.0, color="k", lw=0.8, label="passive")
+    axs[2].set_ylabel("D2 max − passive's D2 max (same beams)")
     for ax in axs:
         ax.set_xlabel("env steps (train steps)")
         ax.grid(alpha=0.3)
