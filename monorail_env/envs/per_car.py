@@ -26,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
 
 from .monorail_train import REFERENCE_DAMPER_POWER_W, REFERENCE_WEIGHTED_MS, MonorailTrainEnv, d2_penalty
 
@@ -148,13 +149,7 @@ def per_car_policy_action(predict: Callable[[np.ndarray], np.ndarray], slices: C
     return slices.join_actions(np.asarray(predict(slices.split_obs(obs)), dtype=np.float32))
 
 
-def _vec_env_base():
-    from stable_baselines3.common.vec_env import VecEnv
-
-    return VecEnv
-
-
-class PerCarVecEnv(_vec_env_base()):
+class PerCarVecEnv(VecEnv):
     """SB3 ``VecEnv`` of ``len(env_fns) * n_cars`` sub-envs: every car of every train is one."""
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]]):

@@ -669,24 +669,21 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
                 current = min(max(state, 0.0), imax)
                 mag = mr_force_magnitude(v, current, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
                                          p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
-            elif mode == MODE_MR_DAMPING:
-                # the damping ratio is what lags (the coil's field); the force follows the velocity at
-                # once, as in the hydraulic damper, so r = 1 reproduces it wherever the MR can
-                f_max = mr_force_magnitude(v, imax, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
-                                           p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
-                want = max(state, 0.0) * abs(passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST]))
-                mag = min(max(want, f_min), f_max)
-                current = -1.0
             else:
                 # the feasible dissipative force closest to the command: opposite to v, between the
                 # off-state and the full-current force at this velocity
                 f_max = mr_force_magnitude(v, imax, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
                                            p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
-                desired = state
-                if mode == MODE_MR_PASSIVE_OFFSET:
-                    # the lagged offset on top of the passive force at this instant's velocity
-                    desired += passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST])
-                want = -desired if v > 0 else desired  # commanded magnitude in the dissipative sense
+                if mode == MODE_MR_DAMPING:
+                    # the damping ratio is what lags (the coil's field); the force follows the velocity
+                    # at once, as in the hydraulic damper, so r = 1 reproduces it wherever the MR can
+                    want = max(state, 0.0) * abs(passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST]))
+                else:
+                    desired = state
+                    if mode == MODE_MR_PASSIVE_OFFSET:
+                        # the lagged offset on top of the passive force at this instant's velocity
+                        desired += passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST])
+                    want = -desired if v > 0 else desired  # commanded magnitude in the dissipative sense
                 mag = min(max(want, f_min), f_max)
                 current = -1.0  # not computed per step: see mr_current_for_force
             f = -mag if v > 0 else mag

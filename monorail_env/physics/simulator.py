@@ -165,13 +165,15 @@ class TrainSimulator:
         self.scenario = scenario
 
     # ------------------------------------------------------------------ state
-    def reset(self, seed: int | None = None, settle: bool = True) -> None:
-        """Start in static equilibrium at the commanded speed on a new irregularity realisation."""
+    def reset(self, seed: int | None = None, settle: bool = True, profiles: np.ndarray | None = None) -> None:
+        """Start in static equilibrium at the commanded speed on a new irregularity realisation, or on
+        ``profiles`` (another simulator's beam of the same scenario, e.g. a twin's) instead of ``seed``'s."""
         sc = self.scenario
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        surface = build_surface(sc.irregularity, float(self.alignment.s_m[-1]), seed, self.start_s_m)
-        self.profiles[:] = surface.profiles
+        if profiles is None:
+            profiles = build_surface(sc.irregularity, float(self.alignment.s_m[-1]), seed, self.start_s_m).profiles
+        self.profiles[:] = profiles
         for arr in self.outputs.values():
             arr[:] = 0.0
         self.damper_command_N[:] = self.damper_rest_command

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from ..vehicle.layout import RUNNING
 from . import kernel as K
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -73,7 +74,7 @@ def step_limits(sim) -> pd.DataFrame:
         bogie_body = int(t.bogie_i[t.tyre_i[e, K.TI_BOGIE], 0])
         tyre_body = int(t.tyre_i[e, K.TI_BODY])
         k_r, c_r = t.tyre_f[e, K.TF_K], t.tyre_f[e, K.TF_C]
-        running = t.tyre_i[e, K.TI_KIND] == 0
+        running = t.tyre_i[e, K.TI_KIND] == RUNNING
         k3 = np.array([0.0, 0.0, k_r]) if running else np.array([0.0, k_r, 0.0])
         c3 = np.array([0.0, 0.0, c_r]) if running else np.array([0.0, c_r, 0.0])
         point = m.body_pos[tyre_body]  # tyre centre in the bogie frame
