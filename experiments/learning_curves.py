@@ -8,7 +8,8 @@ Each run folder's ``learning_curve.csv`` (written by ``monorail train``) holds, 
 evaluation, the episodes on that run's held-out beams. Passive and the tuned modal skyhook are run
 here on the same beams (``monorail_env.agents.train.held_out_reference``), so each curve is paired
 with them seed by seed: the plot shows Δ vs passive in %, the mean over a group's seeds and the
-band between its best and worst seed, with the modal skyhook as a dashed line.
+band between its best and worst seed, with the modal skyhook as a dashed line and the full-state
+clipped-optimal LQR oracle (``agents/oracle.py``: an upper reference, not deployable) dotted.
 
 Writes ``curves.csv`` (one row per group, seed and evaluation), ``curves.md`` (the last evaluation
 of each group) and ``curves.png``; staged, then moved in whole.
@@ -26,6 +27,9 @@ from monorail_env.agents.train import held_out_reference
 from monorail_env.resume import staged_outputs
 
 LAW = "modal_skyhook"
+ORACLE = "lqr_oracle"
+#: The fixed controllers each curve is paired with, and how their lines are drawn.
+REFERENCES = {LAW: ("modal skyhook (tuned law)", "--"), ORACLE: ("LQR oracle (exact state)", ":")}
 
 
 def _curve(folder: Path) -> tuple[pd.DataFrame, int, dict]:
@@ -53,11 +57,16 @@ def main(argv: list[str] | None = None) -> int:
             curve, seed, record = _curve(folder)
             n_ep = int(curve.groupby("timesteps").size().iloc[0])
             env_kwargs = {k: v for k, v in record.get("env_kwargs", {}).items() if k == "controlled_dampers"}
-            for ctrl in ("passive", LAW):
+            for ctrl in ("passive", *REFERENCES):
                 key = (ctrl, seed, n_ep)
                 if key not in refs:
                     refs[key] = held_out_reference(ctrl, seed, n_ep, env_kwargs=env_kwargs)
-            ref, law = refs[("passive", seed, n_ep)], refs[(LAW, seed, n_ep)]
+            ref = refs[("passive", seed, n_ep)]
+            paired = {}
+            for ctrl in REFERENCES:
+                other = refs[(ctrl, seed, n_ep)]
+                paired[f"{ctrl}_d_lateral_pct"] = 100 * (other["sperling_lateral"] / ref["sperling_lateral"] - 1)
+                paired[f"{ctrl}_d_vertical_pct"] = 100 * (other["sperling_vertical"] / ref["sperling_vertical"] - 1)
             g = curve.groupby("timesteps").agg(sperling_lateral=("sperling_lateral", "mean"),
                                                sperling_vertical=("sperling_vertical", "mean"),
                                                d2_max=("d2_max", "max"))
@@ -66,8 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                              "d_lateral_pct": 100 * (r.sperling_lateral / ref["sperling_lateral"] - 1),
                              "d_vertical_pct": 100 * (r.sperling_vertical / ref["sperling_vertical"] - 1),
                              "d2_max": r.d2_max, "passive_d2_max": ref["d2_max"], "d_d2_max": r.d2_max - ref["d2_max"],
-                             "law_d_lateral_pct": 100 * (law["sperling_lateral"] / ref["sperling_lateral"] - 1),
-                             "law_d_vertical_pct": 100 * (law["sperling_vertical"] / ref["sperling_vertical"] - 1)})
+                             **paired})
     df = pd.DataFrame(rows)
     last = df.loc[df.groupby(["group", "run"]).timesteps.idxmax()]
     summary = last.groupby("group").agg(seeds=("seed", "count"), steps=("timesteps", "max"),
@@ -75,8 +83,8 @@ def main(argv: list[str] | None = None) -> int:
                                         d_lateral_worst_seed=("d_lateral_pct", "max"),
                                         d_vertical_pct=("d_vertical_pct", "mean"),
                                         d2_max=("d2_max", "max"), passive_d2_max=("passive_d2_max", "max"),
-                                        law_d_lateral_pct=("law_d_lateral_pct", "mean"),
-                                        law_d_vertical_pct=("law_d_vertical_pct", "mean")).reset_index()
+                                        **{f"{c}_d_{d}_pct": (f"{c}_d_{d}_pct", "mean") for c in REFERENCES
+                                           for d in ("lateral", "vertical")}).reset_index()
 
     import matplotlib
 
@@ -90,12 +98,11 @@ def main(argv: list[str] | None = None) -> int:
             stats = g.groupby("timesteps")[col].agg(["mean", "min", "max"])
             ax.plot(stats.index, stats["mean"], color=colour, label=f"{name} ({g.seed.nunique()} seeds)")
             ax.fill_between(stats.index, stats["min"], stats["max"], color=colour, alpha=0.2)
-    law_lat, law_vert = df.law_d_lateral_pct.mean(), df.law_d_vertical_pct.mean()
-    for ax, line, label in ((axs[0], law_lat, "Δ lateral W vs passive (%)"),
-                            (axs[1], law_vert, "Δ vertical W vs passive (%)")):
+    for ax, direction in ((axs[0], "lateral"), (axs[1], "vertical")):
         ax.axhline(0.0, color="k", lw=0.8, label="passive")
-        ax.axhline(line, color="k", ls="--", lw=1.0, label="modal skyhook (tuned law)")
-        ax.set_ylabel(label)
+        for ctrl, (label, style) in REFERENCES.items():
+            ax.axhline(df[f"{ctrl}_d_{direction}_pct"].mean(), color="k", ls=style, lw=1.0, label=label)
+        ax.set_ylabel(f"Δ {direction} W vs passive (%)")
     axs[2].axhline(0.0, color="k", lw=0.8, label="passive")
     axs[2].set_ylabel("D2 max − passive's D2 max (same beams)")
     for ax in axs:

@@ -1,8 +1,12 @@
 """``monorail bench``: cost of one physics step of the single car and the four-car train.
 
-Prints, for each model at the scenario's sim_dt (1 ms by default), the time per physics step with
-every force element, the real-time factor, and the floor: a bare ``mj_step`` of the same MuJoCo
-model with no force computation, measured in the same run on the same state.
+Prints, for each model at the scenario's sim_dt (1 ms by default) and each tyre-spin formulation
+(``scenario.tyre_spin``: "kernel", the default, integrates the 80 tyre spins in the force kernel
+and leaves MuJoCo the 16-body skeleton; "mujoco" makes every tyre a hinged body), the time per
+physics step with every force element, the real-time factor, and the floor: a bare ``mj_step`` of
+the same MuJoCo model with no force computation, measured in the same run on the same state. The
+last lines give the kernel formulation's step against the hinged one's, and against the skeleton's
+bare step.
 """
 
 from __future__ import annotations
@@ -49,10 +53,10 @@ def hardware() -> dict[str, object]:
 
 
 def bench_model(n_cars: int, steps: int = DEFAULT_STEPS, repeats: int = DEFAULT_REPEATS,
-                sim_dt_s: float = 0.001) -> dict[str, object]:
+                sim_dt_s: float = 0.001, tyre_spin: str = "kernel") -> dict[str, object]:
     """Median time per physics step with forces, and of a bare mj_step of the same model."""
     scenario = load_scenario(overrides={"n_cars": n_cars, "speed_kmh": 80.0, "sim_dt_s": sim_dt_s,
-                                        "irregularity": {"track_class": "A"}})
+                                        "irregularity": {"track_class": "A"}, "tyre_spin": tyre_spin})
     sim = TrainSimulator(scenario)
     sim.step(200)  # warm caches
     full = _timed(sim.step, steps, repeats)
@@ -66,7 +70,8 @@ def bench_model(n_cars: int, steps: int = DEFAULT_STEPS, repeats: int = DEFAULT_
         callback.install()
     name = "single_car" if n_cars == 1 else f"train_{n_cars}_cars"
     return {
-        "name": name, "n_cars": n_cars, "dof": sim.dof, "sim_dt": sim.sim_dt_s,
+        "name": name, "tyre_spin": tyre_spin, "n_cars": n_cars, "dof": sim.dof, "bodies": sim.model.nbody - 1,
+        "sim_dt": sim.sim_dt_s,
         "us_per_step": full * 1e6, "real_time_factor": sim.sim_dt_s / full,
         "floor_us_per_step": floor * 1e6, "ratio_to_floor": full / floor,
     }
@@ -82,16 +87,27 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("steps", "repeats"):
         if getattr(args, name) < 1:
             parser.error(f"--{name} = {getattr(args, name)}: must be >= 1")
-    models = [bench_model(n, args.steps, args.repeats) for n in args.cars]
-    result = {"models": models, "hardware": hardware(), "threads": 1}
+    models = [bench_model(n, args.steps, args.repeats, tyre_spin=f) for n in args.cars for f in ("mujoco", "kernel")]
+    result = {"models": models, "hardware": hardware(), "threads": 1, "kernel_vs_mujoco": {}}
+    for n in args.cars:
+        hinge, kernel = (m for m in models if m["n_cars"] == n)
+        result["kernel_vs_mujoco"][hinge["name"]] = {
+            "step_ratio": kernel["us_per_step"] / hinge["us_per_step"],
+            "kernel_step_over_skeleton_bare_step": kernel["ratio_to_floor"],
+        }
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
     hw = result["hardware"]
     print(f"monorail bench: {hw['cpu']}, {hw['logical_cores']} logical cores, one thread, "
           f"mujoco {hw['mujoco']}")
-    print(f"{'model':<16}{'DOF':>5}{'dt [ms]':>9}{'us/step':>10}{'real-time x':>13}{'floor us':>10}{'ratio':>7}")
+    print(f"{'model':<16}{'tyre spin':>10}{'DOF':>5}{'bodies':>7}{'dt [ms]':>9}{'us/step':>10}{'real-time x':>13}"
+          f"{'floor us':>10}{'ratio':>7}")
     for m in models:
-        print(f"{m['name']:<16}{m['dof']:>5}{m['sim_dt'] * 1e3:>9.2f}{m['us_per_step']:>10.1f}"
-              f"{m['real_time_factor']:>13.1f}{m['floor_us_per_step']:>10.1f}{m['ratio_to_floor']:>7.2f}")
+        print(f"{m['name']:<16}{m['tyre_spin']:>10}{m['dof']:>5}{m['bodies']:>7}{m['sim_dt'] * 1e3:>9.2f}"
+              f"{m['us_per_step']:>10.1f}{m['real_time_factor']:>13.1f}{m['floor_us_per_step']:>10.1f}"
+              f"{m['ratio_to_floor']:>7.2f}")
+    for name, r in result["kernel_vs_mujoco"].items():
+        print(f"{name}: kernel spin step = {r['step_ratio']:.2f} x the hinged step, "
+              f"{r['kernel_step_over_skeleton_bare_step']:.2f} x the skeleton's bare mj_step")
     return 0

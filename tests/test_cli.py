@@ -33,11 +33,16 @@ def test_demo_rejects_a_bad_value_with_its_name(capsys):
 def test_bench_json_has_the_documented_fields(capsys):
     assert main(["bench", "--json", "--steps", "200", "--repeats", "1", "--cars", "1"]) == 0
     result = json.loads(capsys.readouterr().out)
-    (model,) = result["models"]
-    for key in ("name", "n_cars", "dof", "sim_dt", "us_per_step", "real_time_factor", "floor_us_per_step"):
-        assert key in model
-    assert model["dof"] == 38 and model["n_cars"] == 1 and model["sim_dt"] == 0.001
-    assert model["real_time_factor"] == pytest.approx(model["sim_dt"] / (model["us_per_step"] * 1e-6))
+    hinge, kernel = result["models"]
+    for model in (hinge, kernel):
+        for key in ("name", "tyre_spin", "n_cars", "dof", "bodies", "sim_dt", "us_per_step", "real_time_factor",
+                    "floor_us_per_step"):
+            assert key in model
+        assert model["dof"] == 38 and model["n_cars"] == 1 and model["sim_dt"] == 0.001
+        assert model["real_time_factor"] == pytest.approx(model["sim_dt"] / (model["us_per_step"] * 1e-6))
+    assert (hinge["tyre_spin"], hinge["bodies"], kernel["tyre_spin"], kernel["bodies"]) == ("mujoco", 23, "kernel", 3)
+    ratios = result["kernel_vs_mujoco"]["single_car"]
+    assert ratios["step_ratio"] == pytest.approx(kernel["us_per_step"] / hinge["us_per_step"])
 
 
 def test_unknown_command_fails():

@@ -7,7 +7,9 @@ change against passive), ``sperling_vs_speed.png`` and ``psd_passive_vs_active.p
 
 Controllers: ``passive`` (the hydraulic dampers), ``mr_off`` (MR dampers at zero current), any law
 of ``monorail_env.agents.laws.LAWS`` (classical, from the vehicle's own sensors; add ``@true`` for
-the simulator's exact velocities, an upper bound), ``ppo:<folder>`` / ``sac:<folder>`` (a run
+the simulator's exact velocities, an upper bound), ``lqr_oracle`` (the full-state clipped-optimal
+LQR of ``agents/oracle.py``: the simulator's exact state, so an upper reference, not deployable;
+straight tracks), ``ppo:<folder>`` / ``sac:<folder>`` (a run
 folder written by ``monorail train``; evaluated on the scenarios whose train length matches).
 
 Interrupted (Ctrl-C, a kill, a crash), the same command resumes: every finished episode is kept in
@@ -61,18 +63,14 @@ def _env_for(controller: str, scenario: Scenario, duration_s: float):
 
     import monorail_env  # noqa: F401
 
-    from .classical import REQUIRED_ENV_KWARGS
+    from . import fixed
 
     kwargs: dict[str, Any] = {"speed_kmh": scenario.speed_kmh, "track_class": scenario.track_class,
                               "load_case": scenario.load_case, "episode_duration": duration_s}
     policy_record = None
     env_id = scenario.env_id
-    if controller == "passive":
-        kwargs.update(action_mode="passive", observe_damper_state=True)
-    elif controller == "mr_off":
-        kwargs.update(action_mode="force", observe_damper_state=True)
-    elif controller.split("@")[0] in laws.LAWS:
-        kwargs.update(REQUIRED_ENV_KWARGS)
+    if fixed.is_fixed(controller):
+        kwargs.update(fixed.env_kwargs_for(controller))
     elif controller.split(":", 1)[0] in ("ppo", "sac"):
         from .train import SB3Policy
 
@@ -83,7 +81,7 @@ def _env_for(controller: str, scenario: Scenario, duration_s: float):
         if env_id.endswith("-v1"):
             kwargs["comfort_baseline"] = "none"  # the reward is not used here: no twin to step
     else:
-        raise ValueError(f"controller {controller!r}: use passive, mr_off, one of {list(laws.LAWS)} "
+        raise ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, one of {list(laws.LAWS)} "
                          "(optionally with @true), ppo:<folder> or sac:<folder>")
     env = gym.make(f"monorail_env:{env_id}", max_episode_steps=-1, **kwargs)
     return env, policy_record
@@ -93,14 +91,13 @@ def run_episode(controller: str, scenario: Scenario, seed: int, duration_s: floa
                 record_psd: bool = False, gains: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
     """One episode; per-car rows plus, optionally, the floor-centre accelerations for PSDs.
     ``gains`` overrides a classical law's gains file (the tuner's candidates)."""
-    from .classical import ClassicalPolicy
+    from . import fixed
 
     env, policy = _env_for(controller, scenario, duration_s)
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
-    if policy is None and controller not in ("passive", "mr_off"):
-        name, _, option = controller.partition("@")
-        policy = ClassicalPolicy(env, name, gains=gains, velocities="true" if option == "true" else "estimated")
+    if policy is None:
+        policy = fixed.make_policy(controller, env, gains=gains)
     elif hasattr(policy, "bind"):
         policy.bind(env)
     n_cars = u.simulator.scenario.n_cars

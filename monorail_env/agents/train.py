@@ -20,6 +20,7 @@ import shutil
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,36 @@ def _safe_eval(text: str) -> Any:
     return ev(tree.body)
 
 
+#: Hyperparameters that may be a schedule, written as rl-zoo3 does: ``lin_<initial value>``.
+SCHEDULE_KEYS = ("learning_rate", "clip_range")
+
+
+@dataclass(frozen=True)
+class LinearSchedule:
+    """rl-zoo3's ``lin_<x>``: x at the start of training, falling linearly to 0 at the end (SB3 calls
+    it with the progress remaining, 1 -> 0)."""
+
+    initial: float
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.initial
+
+    def __str__(self) -> str:
+        return f"lin_{self.initial:g}"
+
+
+def _schedule(key: str, value: Any) -> Any:
+    if not (isinstance(value, str) and value.startswith("lin_")):
+        return value
+    try:
+        initial = float(value[4:])
+    except ValueError:
+        initial = float("nan")
+    if not (initial > 0 and initial < float("inf")):
+        raise ValueError(f"{key} = {value!r}: a schedule is written lin_<initial value>, e.g. lin_3e-4")
+    return LinearSchedule(initial)
+
+
 def load_hyperparams(algo: str, env_id: str, conf_file: str | None = None) -> dict[str, Any]:
     """The zoo entry for ``env_id`` (YAML anchors resolved), with its strings evaluated."""
     if algo not in ALGOS:
@@ -83,6 +114,9 @@ def load_hyperparams(algo: str, env_id: str, conf_file: str | None = None) -> di
     for key in ("policy_kwargs", "normalize"):
         if isinstance(hp.get(key), str):
             hp[key] = _safe_eval(hp[key])
+    for key in SCHEDULE_KEYS:
+        if key in hp:
+            hp[key] = _schedule(key, hp[key])
     return hp
 
 
@@ -205,19 +239,18 @@ def latest_checkpoint(folder: Path, prefix: str) -> tuple[Path, int] | None:
 
 def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = "MonorailTrain-v1",
                        env_kwargs: dict[str, Any] | None = None) -> dict[str, float]:
-    """A fixed controller ("passive" or a classical law of agents/controllers.yaml) on the held-out
+    """A fixed controller (``agents.fixed``: passive, a classical law, the LQR oracle) on the held-out
     beams of a ``train`` run with this seed (reseeded as its evaluation callback reseeds them):
     mean lateral and vertical Sperling and the largest D2, for lines beside a learning curve."""
     import gymnasium as gym
 
     import monorail_env  # noqa: F401
 
-    from .classical import REQUIRED_ENV_KWARGS, ClassicalPolicy
+    from . import fixed
 
-    kwargs = {**(env_kwargs or {}), "comfort_baseline": "none"}
-    kwargs.update({"action_mode": "passive"} if controller == "passive" else REQUIRED_ENV_KWARGS)
+    kwargs = {**(env_kwargs or {}), "comfort_baseline": "none", **fixed.env_kwargs_for(controller)}
     env = gym.make(f"monorail_env:{env_id}", **kwargs)
-    law = None if controller == "passive" else ClassicalPolicy(env, controller)
+    law = fixed.make_policy(controller, env)
     lat, vert, d2 = [], [], []
     for e in range(episodes):
         obs, _ = env.reset(seed=seed + EVAL_SEED_OFFSET if e == 0 else None)

@@ -2,7 +2,9 @@
 
 ``linearize(sim)`` differentiates one physics step of the full model (MuJoCo's rigid-body dynamics
 with the force kernel's tyre, suspension and coupler forces) by central finite differences in
-MuJoCo's tangent space: ``dx_next = A dx`` with ``dx = [dq (nv), dv (nv)]``. Every kernel state
+MuJoCo's tangent space: ``dx_next = A dx`` with ``dx = [dq (nv), dv (nv), dw (n_spin)]``, where
+``dw`` are the tyres' spin rates when the kernel integrates them (``scenario.tyre_spin="kernel"``;
+with ``"mujoco"`` they are hinge dofs inside dq, dv and n_spin is 0). Every other kernel state
 (damper lag, speed-controller integral, sensor filters) is restored before each perturbed step, so
 the columns are derivatives of the step map alone; the speed controller's integral is therefore
 held, not part of the state (the longitudinal speed loop is far below the ride modes).
@@ -15,7 +17,7 @@ needs A and the damper input matrix ``damper_input_matrix``).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -38,7 +40,7 @@ CAR_BODY_MODE = {"vertical": "bounce", "lateral": "sway", "roll": "roll", "pitch
 
 @dataclass(frozen=True)
 class LinearModel:
-    """One physics step, linearised: ``dx_next = A dx`` in MuJoCo's tangent space ``[dq, dv]``."""
+    """One physics step, linearised: ``dx_next = A dx`` with ``dx = [dq, dv, dw]`` (see the module)."""
 
     A: np.ndarray
     dt_s: float
@@ -46,6 +48,20 @@ class LinearModel:
     dof_labels: tuple[str, ...]  # "<body> <direction>" per dof, e.g. "car1 yaw", "car0_front_bogie lateral"
     speed_kmh: float
     n_cars: int
+    spin_labels: tuple[str, ...] = ()  # "<tyre> spin" per kernel spin state (the last n_spin rows)
+    spin_inertia_kgm2: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def nv(self) -> int:
+        return int(self.mass_matrix.shape[0])
+
+
+def spin_states(sim: TrainSimulator) -> np.ndarray:
+    """The kernel's tyre spin states (absolute rates about the axles, rad/s): a view, or an empty
+    array when MuJoCo integrates the spins (hinge dofs)."""
+    if not sim.spin_in_kernel:
+        return np.zeros(0)
+    return sim.outputs["tyre_out"][:, K.TO_SPIN_ABS]
 
 
 def dof_labels(model: mujoco.MjModel) -> tuple[str, ...]:
@@ -90,30 +106,37 @@ def linearize(sim: TrainSimulator, step: float = FD_STEP) -> LinearModel:
     mujoco.mj_fullM(m, d, mass)
     saved.restore()
 
-    def step_from(dq: np.ndarray, dv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n_spin = spin_states(sim).size
+    n_x = 2 * nv + n_spin
+
+    def step_from(dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         saved.restore()
         qpos = q0.copy()
-        mujoco.mj_integratePos(m, qpos, dq, 1.0)
+        mujoco.mj_integratePos(m, qpos, dx[:nv], 1.0)
         d.qpos[:] = qpos
-        d.qvel[:] = v0 + dv
+        d.qvel[:] = v0 + dx[nv:2 * nv]
+        spin = spin_states(sim)
+        spin += dx[2 * nv:]
         mujoco.mj_step(m, d)
-        return d.qpos.copy(), d.qvel.copy()
+        return d.qpos.copy(), np.concatenate([d.qvel, spin_states(sim)])
 
-    q_ref, v_ref = step_from(np.zeros(nv), np.zeros(nv))
-    A = np.zeros((2 * nv, 2 * nv))
+    A = np.zeros((n_x, n_x))
     dq_out = np.zeros(nv)
-    for i in range(2 * nv):
-        e = np.zeros(2 * nv)
+    for i in range(n_x):
+        e = np.zeros(n_x)
         e[i] = step
-        qp, vp = step_from(e[:nv], e[nv:])
-        qm, vm = step_from(-e[:nv], -e[nv:])
+        qp, vp = step_from(e)
+        qm, vm = step_from(-e)
         mujoco.mj_differentiatePos(m, dq_out, 1.0, qm, qp)
         A[:nv, i] = dq_out / (2 * step)
         A[nv:, i] = (vp - vm) / (2 * step)
     saved.restore()
-    del q_ref, v_ref
+    t = sim.tables
+    spin_labels = tuple(f"{name} spin" for name in t.tyre_names) if n_spin else ()
     return LinearModel(A=A, dt_s=float(m.opt.timestep), mass_matrix=mass, dof_labels=dof_labels(m),
-                       speed_kmh=float(sim.scenario.speed_kmh), n_cars=int(sim.scenario.n_cars))
+                       speed_kmh=float(sim.scenario.speed_kmh), n_cars=int(sim.scenario.n_cars),
+                       spin_labels=spin_labels,
+                       spin_inertia_kgm2=t.tyre_f[:, K.TF_SPIN_INERTIA].copy() if n_spin else np.zeros(0))
 
 
 def _group(label: str) -> tuple[str, str]:
@@ -136,18 +159,18 @@ def modes(lin: LinearModel, f_min_hz: float = 0.1, f_max_hz: float = 100.0, top:
     fractions per kind), ``dominant`` (the ``top`` body directions with their energy shares) and
     ``name`` (the largest one, e.g. "car1 yaw").
     """
-    nv = lin.mass_matrix.shape[0]
+    nv = lin.nv
     lam, vec = np.linalg.eig(lin.A)
     with np.errstate(divide="ignore"):
         s = np.log(lam.astype(complex)) / lin.dt_s
     freq = np.abs(s.imag) / (2 * np.pi)
     keep = np.flatnonzero((s.imag > 0) & (freq >= f_min_hz) & (freq <= f_max_hz))
-    diag_m = np.diag(lin.mass_matrix)
-    groups = [_group(lab) for lab in lin.dof_labels]
+    diag_m = np.concatenate([np.diag(lin.mass_matrix), lin.spin_inertia_kgm2])
+    groups = [_group(lab) for lab in (*lin.dof_labels, *lin.spin_labels)]
     kinds = ("car body", "bogie", "coupler", "tyre")
     rows = []
     for i in keep:
-        v = vec[nv:, i]  # velocity part of the mode shape
+        v = vec[nv:, i]  # velocity part of the mode shape (and the kernel's spin rates)
         energy = diag_m * np.abs(v) ** 2
         total = energy.sum()
         if not total > 0:
@@ -172,7 +195,8 @@ def modes(lin: LinearModel, f_min_hz: float = 0.1, f_max_hz: float = 100.0, top:
 
 
 def damper_input_matrix(sim: TrainSimulator) -> np.ndarray:
-    """B of one physics step for a unit force pair along each damper's axis (N -> tangent state).
+    """B of one physics step for a unit force pair along each damper's axis (N -> the state of
+    ``linearize``; the kernel's spin states, if any, are not moved by a damper within the step).
 
     A force F on the car body (B end) and -F on the bogie (A end), at the damper's midpoint, enters as
     generalised force J^T F; semi-implicit Euler gives dv = dt M^-1 J^T F and dq = dt dv.
@@ -183,7 +207,7 @@ def damper_input_matrix(sim: TrainSimulator) -> np.ndarray:
     mass = np.zeros((nv, nv))
     mujoco.mj_fullM(m, d, mass)
     t = sim.tables
-    B = np.zeros((2 * nv, len(t.damp_names)))
+    B = np.zeros((2 * nv + spin_states(sim).size, len(t.damp_names)))
     jac_a, jac_b = np.zeros((3, nv)), np.zeros((3, nv))
     for e in range(len(t.damp_names)):
         a, b = int(t.damp_i[e, K.DI_A]), int(t.damp_i[e, K.DI_B])
@@ -198,6 +222,6 @@ def damper_input_matrix(sim: TrainSimulator) -> np.ndarray:
         mujoco.mj_jac(m, d, jac_b, None, mid, b)
         gen = (jac_b - jac_a).T @ axis
         dv = dt * np.linalg.solve(mass, gen)
-        B[nv:, e] = dv
+        B[nv:2 * nv, e] = dv
         B[:nv, e] = dt * dv
     return B

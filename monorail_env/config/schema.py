@@ -291,6 +291,9 @@ class ScenarioConfig:
     #: Where the head car's CoM starts along the beam (m); None: just far enough for the tail car.
     #: Set it to run a single car over the same stretch of beam as a train's head car.
     start_position_m: float | None = field(None, meta=non_negative())
+    #: Where the tyres' spin is integrated: "kernel" (the force kernel; MuJoCo steps the 16-body
+    #: skeleton) or "mujoco" (each tyre a body on a hinge, the formulation of 0.2.0). Same DOF.
+    tyre_spin: str = field("kernel", meta={"choices": {"kernel", "mujoco"}})
     track: TrackConfig = TrackConfig()
     irregularity: IrregularityConfig = IrregularityConfig()
 

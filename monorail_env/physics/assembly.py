@@ -1,8 +1,11 @@
 """Turn a train layout into a MuJoCo model (rigid bodies only) and the force kernel's element tables.
 
-Bodies: per car a car body and two bogies on free joints, 20 tyre bodies on spin hinges; per
-coupler a bar on a free joint. No MuJoCo contacts, springs or actuators: every force element is
-in the kernel's tables, built here from the same layout as the bodies.
+Bodies: per car a car body and two bogies on free joints, per coupler a bar on a free joint, and
+the 20 tyres of a car either as bodies on spin hinges (``tyre_spin="mujoco"``) or, by default
+(``"kernel"``), as parts of their bogie (its mass and transverse inertia include theirs) whose spin
+the force kernel integrates: the same degrees of freedom, with MuJoCo left the 16-body skeleton
+that costs a fifth of the full tree per step. No MuJoCo contacts, springs or actuators: every
+force element is in the kernel's tables, built here from the same layout as the bodies.
 """
 
 from __future__ import annotations
@@ -29,6 +32,39 @@ _BODY_VISUAL_WIDTH_M, _BODY_VISUAL_TOP_M = 2.98, 3.9
 SPIN_SIGN_EPS_RADPS = 0.5
 #: Sampling of the beam drawn for rendering (m between box segments).
 _BEAM_VISUAL_SEGMENT_M = 5.0
+#: Where each tyre's spin is integrated: as a MuJoCo hinge body, or as a state of the force kernel.
+TYRE_SPIN_FORMULATIONS = ("kernel", "mujoco")
+#: Width of the tyre as a disc (m), for its inertia about a diameter.
+_TYRE_DISC_WIDTH_M = 0.3
+
+
+def tyre_inertia_in_bogie(tyre) -> tuple[float, float, float]:
+    """Principal inertias of a tyre about its centre along the bogie's x, y, z axes (kg m^2): the
+    spin inertia about its axle, a disc's about the other two."""
+    i_spin = tyre.spin_inertia_kgm2
+    i_other = i_spin / 2 + tyre.mass_kg * _TYRE_DISC_WIDTH_M**2 / 12
+    return (i_other, i_spin, i_other) if tyre.kind == RUNNING else (i_other, i_other, i_spin)
+
+
+def bogie_with_tyres(bogie) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, centre of mass (bogie frame) and inertia tensor about it of a bogie frame carrying its
+    tyres as rigid parts, without their inertia about their axles (that is the spin state's)."""
+    mass = bogie.mass_kg
+    moment = np.zeros(3)
+    for tyre in bogie.tyres:
+        mass += tyre.mass_kg
+        moment += tyre.mass_kg * np.asarray(tyre.position_in_bogie_m)
+    com = moment / mass
+
+    def parallel_axis(m: float, r: np.ndarray) -> np.ndarray:
+        return m * (float(r @ r) * np.eye(3) - np.outer(r, r))
+
+    inertia = np.diag(bogie.inertia_kgm2) + parallel_axis(bogie.mass_kg, -com)
+    for tyre in bogie.tyres:
+        own = np.array(tyre_inertia_in_bogie(tyre))
+        own[np.flatnonzero(tyre.spin_axis_in_bogie)[0]] = 0.0
+        inertia += np.diag(own) + parallel_axis(tyre.mass_kg, np.asarray(tyre.position_in_bogie_m) - com)
+    return mass, com, inertia
 
 
 @dataclass
@@ -55,11 +91,15 @@ def _v(x: tuple[float, ...] | np.ndarray) -> str:
     return " ".join(f"{float(a):.9g}" for a in x)
 
 
-def build_mjcf(layout: TrainLayout, sim_dt_s: float, beam_length_m: float = 0.0, visual: bool = True) -> str:
+def build_mjcf(layout: TrainLayout, sim_dt_s: float, beam_length_m: float = 0.0, visual: bool = True,
+               tyre_spin: str = "kernel") -> str:
     """MJCF of the train at static equilibrium on a straight beam (the simulator re-poses it).
 
     ``visual=False`` leaves out the geoms, which only rendering needs (they cost about 4 % of a step).
+    ``tyre_spin``: one of ``TYRE_SPIN_FORMULATIONS`` (see the module docstring).
     """
+    if tyre_spin not in TYRE_SPIN_FORMULATIONS:
+        raise ValueError(f"tyre_spin = {tyre_spin!r}: allowed values are {list(TYRE_SPIN_FORMULATIONS)}")
     v = layout.vehicle
     lines = [
         '<mujoco model="monorail_train">',
@@ -93,15 +133,22 @@ def build_mjcf(layout: TrainLayout, sim_dt_s: float, beam_length_m: float = 0.0,
         for bogie in car.bogies:
             lines.append(f'    <body name="{bogie.name}" pos="{x_c + bogie.x_in_car_m:.9g} 0 {bogie.z_m:.9g}">')
             lines.append(f'      <freejoint name="{bogie.name}_free"/>')
-            lines.append(f'      <inertial pos="0 0 0" mass="{bogie.mass_kg:.9g}" '
-                         f'diaginertia="{_v(bogie.inertia_kgm2)}"/>')
+            if tyre_spin == "kernel":
+                mass, com, inertia = bogie_with_tyres(bogie)
+                full = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2])
+                lines.append(f'      <inertial pos="{_v(com)}" mass="{mass:.12g}" fullinertia="{_v(full)}"/>')
+            else:
+                lines.append(f'      <inertial pos="0 0 0" mass="{bogie.mass_kg:.9g}" '
+                             f'diaginertia="{_v(bogie.inertia_kgm2)}"/>')
             lines.append(f'      <geom type="box" size="1.2 0.6 0.15" rgba="{_BOGIE_RGBA}"/>')
             for tyre in bogie.tyres:
                 spin_axis = "0 1 0" if tyre.kind == RUNNING else "0 0 1"
-                i_spin = tyre.spin_inertia_kgm2
-                i_other = i_spin / 2 + tyre.mass_kg * 0.3**2 / 12  # disc about a diameter, 0.3 m wide
-                inertia = (i_other, i_spin, i_other) if tyre.kind == RUNNING else (i_other, i_other, i_spin)
+                inertia = tyre_inertia_in_bogie(tyre)
                 zaxis = "0 1 0" if tyre.kind == RUNNING else "0 0 1"
+                if tyre_spin == "kernel":  # drawn on the bogie; it does not turn in the picture
+                    lines.append(f'      <geom name="{tyre.name}" type="cylinder" size="{tyre.radius_m:.6g} 0.12" '
+                                 f'pos="{_v(tyre.position_in_bogie_m)}" zaxis="{zaxis}" rgba="{_TYRE_RGBA}"/>')
+                    continue
                 lines.append(f'      <body name="{tyre.name}" pos="{_v(tyre.position_in_bogie_m)}">')
                 lines.append(f'        <joint name="{tyre.name}_spin" type="hinge" axis="{spin_axis}"/>')
                 lines.append(f'        <inertial pos="0 0 0" mass="{tyre.mass_kg:.9g}" diaginertia="{_v(inertia)}"/>')
@@ -184,15 +231,21 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
             for tyre in bogie.tyres:
                 tc = {0: ty.running, 1: ty.guide, 2: ty.stabilizing}[tyre.kind]
                 tb = body(tyre.name)
+                # a tyre that is part of its bogie has no spin dof (-1): the kernel holds its spin
+                tb, spin_dof = (bb, -1) if tb < 0 else (tb, dof(tb))
                 station = (tyre.kind, tyre.position_in_bogie_m[0])
                 new_station = int(not tyre_i or tyre_i[-1][1] != b_index or last_station != station)
                 last_station = station
-                tyre_i.append((tb, b_index, dof(tb), tyre.kind, tyre.profile_column, car.index, new_station))
-                tyre_f.append((
-                    float(tyre.side), tc.radius_m, tc.radial_stiffness_Npm, tc.radial_damping_Nspm,
-                    tc.cornering_stiffness_Nprad, tc.longitudinal_slip_stiffness_N, tc.friction_coefficient,
-                    tc.rolling_resistance_coefficient, tyre.rolling_radius_m,
-                ))
+                tyre_i.append((tb, b_index, spin_dof, tyre.kind, tyre.profile_column, car.index, new_station))
+                row = np.zeros(K.TF_NCOL)
+                row[K.TF_SIDE], row[K.TF_RADIUS] = float(tyre.side), tc.radius_m
+                row[K.TF_K], row[K.TF_C] = tc.radial_stiffness_Npm, tc.radial_damping_Nspm
+                row[K.TF_CALPHA], row[K.TF_CKAPPA] = tc.cornering_stiffness_Nprad, tc.longitudinal_slip_stiffness_N
+                row[K.TF_MU], row[K.TF_FRR] = tc.friction_coefficient, tc.rolling_resistance_coefficient
+                row[K.TF_ROLL_RADIUS] = tyre.rolling_radius_m
+                row[K.TF_POS:K.TF_POS + 3] = tyre.position_in_bogie_m
+                row[K.TF_SPIN_INERTIA] = tyre.spin_inertia_kgm2
+                tyre_f.append(row)
                 tyre_names.append(tyre.name)
             xb = bogie.x_in_car_m
 

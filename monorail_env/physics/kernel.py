@@ -27,10 +27,13 @@ TI_BODY, TI_BOGIE, TI_SPIN_DOF, TI_KIND, TI_PROFILE, TI_CAR, TI_NEW_STATION, TI_
 # TF_ROLL_RADIUS: effective rolling radius for the slip (the static-load value, held constant:
 # a tyre's rolling radius hardly follows its dynamic deflection, and letting it do so turns every
 # vertical load change into a spurious longitudinal slip force)
-(TF_SIDE, TF_RADIUS, TF_K, TF_C, TF_CALPHA, TF_CKAPPA, TF_MU, TF_FRR, TF_ROLL_RADIUS,
- TF_NCOL) = range(10)
-# tyre_out columns: radial, side, longitudinal force (N), radial deflection (m)
-TO_RADIAL, TO_SIDE, TO_LONG, TO_DEFLECTION, TO_NCOL = 0, 1, 2, 3, 4
+# TF_POS: the tyre centre in the bogie frame (m); TF_SPIN_INERTIA: about its axle (kg m^2)
+(TF_SIDE, TF_RADIUS, TF_K, TF_C, TF_CALPHA, TF_CKAPPA, TF_MU, TF_FRR, TF_ROLL_RADIUS, TF_POS,
+ TF_SPIN_INERTIA, TF_NCOL) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 13)
+# tyre_out columns: radial, side, longitudinal force (N), radial deflection (m), spin rate relative
+# to the bogie (rad/s), and with the spin integrated here (GP_SPIN_IN_KERNEL) the spin state: the
+# absolute angular velocity about the axle (rad/s) and the spin angle relative to the bogie (rad)
+TO_RADIAL, TO_SIDE, TO_LONG, TO_DEFLECTION, TO_SPIN, TO_SPIN_ABS, TO_SPIN_ANGLE, TO_NCOL = range(8)
 # bogie_i / car_i: body id, dof address of its free joint
 BI_BODY, BI_DOF = 0, 1
 # bush_i: bodyA, dofA, bodyB, dofB (A's frame is the element frame)
@@ -60,9 +63,10 @@ DO_VREL, DO_STROKE, DO_FORCE, DO_STATE, DO_CURRENT, DO_POWER, DO_NCOL = range(7)
 # car_out: s of the body CoM (m), speed along the track (m/s), traction force on the car (N)
 CO_S, CO_V, CO_TRACTION, CO_NCOL = 0, 1, 2, 3
 # gp: global parameters
+# GP_SPIN_IN_KERNEL: 1 when the tyres are not MuJoCo bodies and their spin is integrated here
 (GP_DT, GP_VREF, GP_KP, GP_KI, GP_FMAX, GP_FADE_START, GP_FADE_LEN, GP_HALF_WIDTH, GP_SLIP_FLOOR,
  GP_TRACK_DS, GP_PROF_DS, GP_IRR_GAIN, GP_SPIN_SIGN_EPS, GP_SENSORS_ON, GP_GRAVITY, GP_VELOCITY_TAU,
- GP_NCOL) = range(17)
+ GP_SPIN_IN_KERNEL, GP_NCOL) = range(18)
 # scratch: [integral of speed error, bogie s guesses (nbogie), per bogie: beam point and tangent at
 # its s, its world angular velocity, its CoM velocity (SC_PER_BOGIE values each)]
 SC_INTEGRAL, SC_BOGIE_S0, SC_PER_BOGIE = 0, 1, 12
@@ -192,6 +196,50 @@ def _apply_tyre(wrench, qfrc, xpos, bogie, spin_dof, ax, ay, az, qx, qy, qz, px,
     """
     _apply(wrench, xpos, bogie, px, py, pz, fx, fy, fz)
     qfrc[spin_dof] += ax * (qy * fz - qz * fy) + ay * (qz * fx - qx * fz) + az * (qx * fy - qy * fx)
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _slip_torque_slope(fn, scale, c_kappa, rroll, denom, ax, ay, az, qx, qy, qz, ex, ey, ez, nx, ny, nz):
+    """d(axle torque of the contact force)/d(spin rate) (N m s/rad, <= 0): the stiff spin-slip
+    coupling that ``_spin_tyre`` integrates implicitly. The longitudinal force's slope in the slip
+    (with the friction saturation's scale at this slip, not its derivative) times the slip's in the spin."""
+    if fn <= 0.0:
+        return 0.0
+    # d kappa / d w = rroll ((a x n) . e) / denom; d(torque)/d fl = a . (q x e)
+    dk_dw = rroll * ((ay * nz - az * ny) * ex + (az * nx - ax * nz) * ey + (ax * ny - ay * nx) * ez) / denom
+    lever = ax * (qy * ez - qz * ey) + ay * (qz * ex - qx * ez) + az * (qx * ey - qy * ex)
+    slope = lever * c_kappa * scale * dk_dw
+    return slope if slope < 0.0 else 0.0
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _spin_tyre(wrench, xpos, tyre_out, t, bogie, inertia, dt, wbx, wby, wbz, w_bogie, ax, ay, az, qx, qy, qz,
+               px, py, pz, fx, fy, fz, tau_rr, tau_drive, slope):
+    """A tyre whose spin is a kernel state: the bogie carries its mass and transverse inertia.
+
+    The contact force acts on the bogie through the axle bearing, less its moment about the axle,
+    which with the rolling resistance and the motor torque turns the tyre: I dw/dt = tau (exact for
+    an axisymmetric rotor about its own axis). The step is explicit while the spin-slip coupling
+    (``slope``) is slow against it and limited to the slip equilibrium when it is not, so no speed
+    floor is needed for stability (an exponential update was tried: it gets the slip's quasi-static
+    lag behind a changing rolling speed wrong by x/2, x = slope dt / I, 3 % in the tyre forces).
+    The motor's reaction and the spin's gyroscopic moment, -I w (omega_bogie x a), act on the bogie.
+    """
+    tau_contact = ax * (qy * fz - qz * fy) + ay * (qz * fx - qx * fz) + az * (qx * fy - qy * fx)
+    spin = tyre_out[t, TO_SPIN_ABS]
+    h = inertia * spin
+    react = -tau_contact - tau_drive
+    _apply(wrench, xpos, bogie, px, py, pz, fx, fy, fz)
+    _apply_torque(wrench, bogie, react * ax - h * (wby * az - wbz * ay), react * ay - h * (wbz * ax - wbx * az),
+                  react * az - h * (wbx * ay - wby * ax))
+    # explicit Euler while the spin-slip time constant I / |slope| is longer than the step (MuJoCo's
+    # own scheme for the hinge formulation, and exact for the slip's quasi-static lag); past that,
+    # the slip equilibrium reached within the step (a deadbeat update): stable at any stiffness
+    gain = dt / inertia if slope * dt >= -inertia else -1.0 / slope
+    spin_new = spin + (tau_contact + tau_rr + tau_drive) * gain
+    tyre_out[t, TO_SPIN_ABS] = spin_new
+    tyre_out[t, TO_SPIN] = spin - w_bogie
+    tyre_out[t, TO_SPIN_ANGLE] += dt * (spin_new - w_bogie)
 
 
 @nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
@@ -444,6 +492,7 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
     for t in range(tyre_i.shape[0]):
         if tyre_i[t, TI_KIND] == 0 and tyre_i[t, TI_CAR] == 0:
             n_run_per_car += 1
+    spin_in_kernel = gp[GP_SPIN_IN_KERNEL] > 0.0
     for t in range(tyre_i.shape[0]):
         tb = tyre_i[t, TI_BODY]
         bi = tyre_i[t, TI_BOGIE]
@@ -451,9 +500,15 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         kind = tyre_i[t, TI_KIND]
         side = tyre_f[t, TF_SIDE]
         radius = tyre_f[t, TF_RADIUS]
-        cx = xipos[tb, 0]
-        cy = xipos[tb, 1]
-        cz = xipos[tb, 2]
+        if spin_in_kernel:  # the tyre centre is a point of the bogie
+            cx, cy, cz = _local_to_world(xmat[bb], tyre_f[t, TF_POS], tyre_f[t, TF_POS + 1], tyre_f[t, TF_POS + 2])
+            cx += xpos[bb, 0]
+            cy += xpos[bb, 1]
+            cz += xpos[bb, 2]
+        else:
+            cx = xipos[tb, 0]
+            cy = xipos[tb, 1]
+            cz = xipos[tb, 2]
         # beam frame at the tyre's station: one Newton step from the bogie's projection
         o = frame_base + SC_PER_BOGIE * bi
         if tyre_i[t, TI_NEW_STATION] == 1:
@@ -527,7 +582,11 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         qz = -reff * vz_
         rroll = tyre_f[t, TF_ROLL_RADIUS]
         spin_dof = tyre_i[t, TI_SPIN_DOF]
-        w = qvel[spin_dof]
+        if spin_in_kernel:  # relative spin = absolute axial rate - the bogie's rate about the axle
+            w_bogie = scratch[o + 6] * ax + scratch[o + 7] * ay + scratch[o + 8] * az
+            w = tyre_out[t, TO_SPIN_ABS] - w_bogie
+        else:
+            w = qvel[spin_dof]
         slx = vcx - w * rroll * (ay * vz_ - az * vy_)
         sly = vcy - w * rroll * (az * vx_ - ax * vz_)
         slz = vcz - w * rroll * (ax * vy_ - ay * vx_)
@@ -535,6 +594,7 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         denom = abs(v_roll)
         if denom < v_floor:
             denom = v_floor
+        scale = 1.0
         if fn > 0.0:
             kappa = -(slx * ex + sly * ey + slz * ez) / denom
             tan_alpha = (vcx * sx + vcy * sy + vcz * sz) / denom
@@ -557,17 +617,25 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         fx = fn * vx_ + fl * ex + fs * sx
         fy = fn * vy_ + fl * ey + fs * sy
         fz = fn * vz_ + fl * ez + fs * sz
-        _apply_tyre(wrench, qfrc, xpos, bb, spin_dof, ax, ay, az, qx, qy, qz, cx + qx, cy + qy, cz + qz,
-                    fx, fy, fz)
         # rolling resistance: a moment from the contact patch opposing the spin
         wr = w / gp[GP_SPIN_SIGN_EPS]
         sign_w = math.tanh(wr) if abs(wr) < 20.0 else (1.0 if wr > 0 else -1.0)
         tau_rr = -tyre_f[t, TF_FRR] * fn * rroll * sign_w
-        _apply_torque(wrench, bb, tau_rr * ax, tau_rr * ay, tau_rr * az)
-        qfrc[spin_dof] += tau_rr
-        # traction motor torque, between bogie and tyre (reaction on the bogie through the joint)
-        if kind == 0:
-            qfrc[spin_dof] += car_out[tyre_i[t, TI_CAR], CO_TRACTION] * radius / n_run_per_car
+        # traction motor torque, between bogie and tyre
+        tau_drive = car_out[tyre_i[t, TI_CAR], CO_TRACTION] * radius / n_run_per_car if kind == 0 else 0.0
+        if spin_in_kernel:
+            _spin_tyre(wrench, xpos, tyre_out, t, bb, tyre_f[t, TF_SPIN_INERTIA], dt, scratch[o + 6],
+                       scratch[o + 7], scratch[o + 8], w_bogie, ax, ay, az, qx, qy, qz, cx + qx, cy + qy, cz + qz,
+                       fx, fy, fz, tau_rr, tau_drive,
+                       _slip_torque_slope(fn, scale, tyre_f[t, TF_CKAPPA], rroll, denom,
+                                          ax, ay, az, qx, qy, qz, ex, ey, ez, vx_, vy_, vz_))
+        else:
+            _apply_tyre(wrench, qfrc, xpos, bb, spin_dof, ax, ay, az, qx, qy, qz, cx + qx, cy + qy, cz + qz,
+                        fx, fy, fz)
+            _apply_torque(wrench, bb, tau_rr * ax, tau_rr * ay, tau_rr * az)
+            qfrc[spin_dof] += tau_rr
+            qfrc[spin_dof] += tau_drive  # the hinge carries the motor's reaction to the bogie
+            tyre_out[t, TO_SPIN] = w
         tyre_out[t, TO_RADIAL] = fn
         tyre_out[t, TO_SIDE] = fs
         tyre_out[t, TO_LONG] = fl

@@ -81,7 +81,7 @@ class TrainSimulator:
         self.start_s_m = earliest if sc.start_position_m is None else sc.start_position_m
         beam = self.alignment.length_m if sc.track.layout == "straight" else 0.0
         self.model = mujoco.MjModel.from_xml_string(
-            build_mjcf(self.layout, sc.sim_dt_s, beam_length_m=beam, visual=visual)
+            build_mjcf(self.layout, sc.sim_dt_s, beam_length_m=beam, visual=visual, tyre_spin=sc.tyre_spin)
         )
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data = mujoco.MjData(self.model)
@@ -124,8 +124,14 @@ class TrainSimulator:
     # ------------------------------------------------------------------ properties
     @property
     def dof(self) -> int:
-        """Degrees of freedom of the model (nv): 38 per car plus 6 per coupler bar."""
-        return int(self.model.nv)
+        """Degrees of freedom: 38 per car (car body, two bogies, 20 tyre spins) plus 6 per coupler
+        bar, whether the spins are MuJoCo hinges or kernel states (``scenario.tyre_spin``)."""
+        return int(self.model.nv) + (len(self.tables.tyre_names) if self.spin_in_kernel else 0)
+
+    @property
+    def spin_in_kernel(self) -> bool:
+        """Whether the tyres' spin is integrated by the force kernel (not by MuJoCo)."""
+        return self.scenario.tyre_spin == "kernel"
 
     @property
     def sim_dt_s(self) -> float:
@@ -147,7 +153,7 @@ class TrainSimulator:
                 + START_MARGIN_M)
 
     #: Scenario fields that fix the model, the layout or the beam: changing them needs a new simulator.
-    MODEL_FIELDS = ("n_cars", "load_case", "sim_dt_s", "track", "start_position_m")
+    MODEL_FIELDS = ("n_cars", "load_case", "sim_dt_s", "track", "start_position_m", "tyre_spin")
 
     def set_scenario(self, scenario: ScenarioConfig) -> None:
         """Swap in a scenario that differs only in speed, seed, irregularity, durations or rates.
@@ -248,6 +254,7 @@ class TrainSimulator:
         gp[K.GP_IRR_GAIN] = 1.0
         gp[K.GP_SPIN_SIGN_EPS] = SPIN_SIGN_EPS_RADPS
         gp[K.GP_SENSORS_ON] = 1.0 if self.ride_sensors else 0.0
+        gp[K.GP_SPIN_IN_KERNEL] = 1.0 if self.spin_in_kernel else 0.0
         gp[K.GP_GRAVITY] = GRAVITY_MPS2
         gp[K.GP_VELOCITY_TAU] = VELOCITY_ESTIMATE_TAU_S
 
@@ -305,7 +312,12 @@ class TrainSimulator:
             normal = nor if tyre.kind == RUNNING else tyre.side * lat
             contact = -tyre.rolling_radius_m * normal
             lever = float(np.cross(axis, contact) @ tan)
-            self.data.qvel[t.tyre_i[row, K.TI_SPIN_DOF]] = -v / lever
+            if self.spin_in_kernel:  # the absolute rate about the axle: the bogie's own plus the spin
+                dof = t.bogie_i[t.tyre_i[row, K.TI_BOGIE], K.BI_DOF]
+                bogie_rate = float((rot @ self.data.qvel[dof + 3:dof + 6]) @ axis)
+                self.outputs["tyre_out"][row, K.TO_SPIN_ABS] = bogie_rate - v / lever
+            else:
+                self.data.qvel[t.tyre_i[row, K.TI_SPIN_DOF]] = -v / lever
         # traction integrator preset to the rolling resistance, so the speed holds from the start
         frr = t.tyre_f[:, K.TF_FRR]
         loads = np.array([ty.static_load_N for ty in tyres])
@@ -318,7 +330,7 @@ class TrainSimulator:
         """Advance ``n_steps`` physics steps (no Python per step)."""
         mujoco.mj_step(self.model, self.data, nstep=int(n_steps))
         self.time_s += n_steps * self.sim_dt_s
-        if not np.isfinite(self.data.qvel).all():
+        if not (np.isfinite(self.data.qvel).all() and np.isfinite(self.outputs["tyre_out"][:, K.TO_SPIN_ABS]).all()):
             from .stability import divergence_hint
 
             raise SimulationDiverged(

@@ -72,12 +72,11 @@ def step_limits(sim) -> pd.DataFrame:
             add(body, np.asarray(point), k3, c3, p[K.BF_KROT:K.BF_KROT + 3], p[K.BF_CROT:K.BF_CROT + 3], name)
     for e, name in enumerate(t.tyre_names):
         bogie_body = int(t.bogie_i[t.tyre_i[e, K.TI_BOGIE], 0])
-        tyre_body = int(t.tyre_i[e, K.TI_BODY])
         k_r, c_r = t.tyre_f[e, K.TF_K], t.tyre_f[e, K.TF_C]
         running = t.tyre_i[e, K.TI_KIND] == RUNNING
         k3 = np.array([0.0, 0.0, k_r]) if running else np.array([0.0, k_r, 0.0])
         c3 = np.array([0.0, 0.0, c_r]) if running else np.array([0.0, c_r, 0.0])
-        point = m.body_pos[tyre_body]  # tyre centre in the bogie frame
+        point = t.tyre_f[e, K.TF_POS:K.TF_POS + 3]  # tyre centre in the bogie frame
         add(bogie_body, np.asarray(point), k3, c3, np.zeros(3), np.zeros(3), name)
     rows = []
     for body in range(1, nb):

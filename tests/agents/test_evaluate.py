@@ -4,6 +4,7 @@ the Markdown table, the plots; the same seed gives passive the same numbers ever
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from monorail_env.agents.evaluate import Scenario, main, run_episode
 
@@ -47,6 +48,16 @@ def test_every_law_runs_on_both_velocity_sources():
             row = run_episode(controller, sc, 11, 1.0)["rows"][0]
             assert not row["terminated"], controller
             assert all(math.isfinite(row[k]) for k in ("sperling_vertical", "sperling_lateral", "d2_max")), controller
+
+
+def test_the_oracle_is_an_evaluation_row_and_an_unknown_name_is_refused():
+    import math
+
+    sc = Scenario("MonorailSingleCar-v0", 60.0, "B", "AW0")
+    row = run_episode("lqr_oracle", sc, 11, 1.0)["rows"][0]
+    assert not row["terminated"] and math.isfinite(row["sperling_lateral"])
+    with pytest.raises(ValueError, match="lqr_oracle"):
+        run_episode("lqr", sc, 11, 1.0)
 
 
 def test_overview_averages_cars_and_seeds_against_passive():

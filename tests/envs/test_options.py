@@ -47,7 +47,7 @@ def test_speed_option_sets_the_speed_and_persists():
 def test_n_cars_option_rebuilds_the_train_and_the_spaces():
     env = make("MonorailTrain-v0", episode_duration=1.0)
     obs, _ = env.reset(seed=0, options={"n_cars": 2})
-    assert env.model.nv == 2 * 38 + 6  # 38 DOF per car, 6 per coupler bar (simulator docs)
+    assert env.simulator.dof == 2 * 38 + 6  # 38 DOF per car, 6 per coupler bar (simulator docs)
     assert env.action_space.shape == (12,) and env.observation_space.shape == (18,) and obs.shape == (18,)
     assert len(env.action_names) == 12 and env.observation_names[-1] == "car1_angacc_yaw_radps2"
     _same(rollout(env, np.zeros((10, 12)), seed=4),

@@ -35,8 +35,8 @@ def _kernel_apply_torque(qfrc, xmat, body, dof, t):
     K._flush(qfrc, xmat, wrench, np.array([[body, dof]]))
 
 
-def _posed_sim():
-    sim = make_sim(n_cars=2, speed_kmh=20.0)
+def _posed_sim(tyre_spin: str = "kernel"):
+    sim = make_sim(n_cars=2, speed_kmh=20.0, tyre_spin=tyre_spin)
     sim.step(300)  # a generic, moving, slightly pitched and rolled state
     mujoco.mj_kinematics(sim.model, sim.data)
     mujoco.mj_comPos(sim.model, sim.data)
@@ -66,7 +66,7 @@ def test_point_force_on_free_body_matches_mj_applyFT():
 
 
 def test_contact_force_on_tyre_matches_mj_applyFT_on_the_tyre_body():
-    sim = _posed_sim()
+    sim = _posed_sim("mujoco")  # tyres as hinged bodies (the kernel formulation: tests/physics/test_tyre_spin.py)
     m, d = sim.model, sim.data
     rng = np.random.default_rng(2)
     for tyre in ("car0_front_bogie_running_fl", "car1_rear_bogie_guide_rr", "car0_rear_bogie_stabilizing_l"):
@@ -89,13 +89,13 @@ def test_callback_trajectory_equals_python_loop_trajectory():
     sim = make_sim(n_cars=2, speed_kmh=60.0, irregularity={"track_class": "B"})
     m, d = sim.model, sim.data
     qpos0, qvel0 = d.qpos.copy(), d.qvel.copy()
-    scratch0, car0 = sim.scratch.copy(), sim.outputs["car_out"].copy()
+    scratch0, car0, tyre0 = sim.scratch.copy(), sim.outputs["car_out"].copy(), sim.outputs["tyre_out"].copy()
     sim.step(400)
     with_callback = d.qpos.copy()
     # replay from the same state with the kernel called from Python and MuJoCo's callback off
     d.qpos[:], d.qvel[:] = qpos0, qvel0
     d.time = 0.0
-    sim.scratch[:], sim.outputs["car_out"][:] = scratch0, car0
+    sim.scratch[:], sim.outputs["car_out"][:], sim.outputs["tyre_out"][:] = scratch0, car0, tyre0  # spins too
     args = [sim._arrays[n] for n in callback.ARRAY_ORDER]
     mujoco.set_mjcb_control(None)
     try:

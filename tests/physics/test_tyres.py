@@ -32,9 +32,10 @@ def _saturated(fx: float, fy: float, limit: float) -> tuple[float, float]:
     return fx * scale, fy * scale
 
 
-def test_side_slip_gives_the_cornering_force_and_spin_slip_the_longitudinal_force():
+@pytest.mark.parametrize("tyre_spin", ["kernel", "mujoco"])
+def test_side_slip_gives_the_cornering_force_and_spin_slip_the_longitudinal_force(tyre_spin):
     tc = load_vehicle().tyres.running
-    sim = make_sim(n_cars=1, speed_kmh=72.0)  # 20 m/s, smooth straight beam
+    sim = make_sim(n_cars=1, speed_kmh=72.0, tyre_spin=tyre_spin)  # 20 m/s, smooth straight beam
     m, d = sim.model, sim.data
     bogie = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "car0_front_bogie")
     bdof = m.jnt_dofadr[m.body_jntadr[bogie]]
@@ -44,8 +45,10 @@ def test_side_slip_gives_the_cornering_force_and_spin_slip_the_longitudinal_forc
     v_lat = 0.3  # m/s sideways: slip angle atan(0.3 / 20)
     d.qvel[bdof + 1] += v_lat
     tyre = run_rows[0]
-    spin = sim.tables.tyre_i[tyre, K.TI_SPIN_DOF]
-    d.qvel[spin] *= 1.002  # spinning 0.2 % faster than rolling
+    if sim.spin_in_kernel:  # the kernel's state: the absolute rate, the bogie's own ~0 here
+        sim.outputs["tyre_out"][tyre, K.TO_SPIN_ABS] *= 1.002  # spinning 0.2 % faster than rolling
+    else:
+        d.qvel[sim.tables.tyre_i[tyre, K.TI_SPIN_DOF]] *= 1.002
     out = _forces(sim)
     v = float(d.qvel[bdof])
     for i in run_rows:

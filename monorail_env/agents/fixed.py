@@ -1,0 +1,63 @@
+"""Non-learned controllers by name, for evaluations and the lines beside learning curves.
+
+``passive`` (the hydraulic dampers), ``mr_off`` (MR dampers at zero current), a law of
+``laws.LAWS`` (``@true`` for the simulator's exact velocities) and ``lqr_oracle`` (the full-state
+clipped-optimal LQR of ``oracle.py``: reads the exact state, an upper reference). One place says
+which env kwargs each needs and builds its policy, so ``monorail evaluate`` and the learning-curve
+references cannot disagree.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import laws
+
+ORACLE = "lqr_oracle"
+
+
+def is_fixed(controller: str) -> bool:
+    """Whether ``controller`` names a non-learned controller."""
+    return controller in ("passive", "mr_off", ORACLE) or controller.split("@")[0] in laws.LAWS
+
+
+def env_kwargs_for(controller: str) -> dict[str, Any]:
+    """The env kwargs ``controller`` needs (merged over the scenario's)."""
+    from .classical import REQUIRED_ENV_KWARGS
+    from .oracle import REQUIRED_ENV_KWARGS as ORACLE_KWARGS
+
+    if controller == "passive":
+        return {"action_mode": "passive", "observe_damper_state": True}
+    if controller == "mr_off":
+        return {"action_mode": "force", "observe_damper_state": True}
+    if controller == ORACLE:
+        return {**ORACLE_KWARGS, "observe_damper_state": True}
+    if controller.split("@")[0] in laws.LAWS:
+        return dict(REQUIRED_ENV_KWARGS)
+    raise ValueError(f"controller {controller!r}: use passive, mr_off, {ORACLE} or one of {list(laws.LAWS)} "
+                     "(optionally with @true)")
+
+
+#: Oracle designs already made in this process, by what they depend on (design_lqr takes ~2 s).
+_DESIGNS: dict[tuple, Any] = {}
+
+
+def make_policy(controller: str, env: Any, gains: dict[str, dict[str, float]] | None = None) -> Any:
+    """The policy (``predict(obs)``, ``reset()``) of ``controller`` on ``env``, or None for passive and
+    MR off (whose action is zero). ``gains`` overrides a law's gains file (the tuner's candidates)."""
+    if controller in ("passive", "mr_off"):
+        return None
+    if controller == ORACLE:
+        from .oracle import LQROracle, design_lqr
+
+        u = env.unwrapped
+        sc = u.simulator.scenario
+        key = (sc, str(u.simulator.vehicle), tuple(u.action_names), int(u.frame_skip))
+        if key not in _DESIGNS:
+            _DESIGNS[key] = design_lqr(env)
+        return LQROracle(env, design=_DESIGNS[key])
+    from .classical import ClassicalPolicy
+
+    name, _, option = controller.partition("@")
+    env_kwargs_for(controller)  # the same error for an unknown name
+    return ClassicalPolicy(env, name, gains=gains, velocities="true" if option == "true" else "estimated")
