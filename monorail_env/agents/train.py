@@ -139,9 +139,18 @@ def wrapper_spec(spec: Any) -> tuple[type, dict[str, Any]] | None:
     return getattr(importlib.import_module(module), name), kwargs
 
 
+#: SB3 vec envs ``monorail train`` can step its envs with: in turn, on threads (the same numbers,
+#: envs/vector_sb3.py; pays on many cores), or in processes.
+VEC_ENVS = ("dummy", "threaded", "subproc")
+
+
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], subproc: bool = False,
-              env_wrapper: Any = None, per_car: bool = False):
-    """A VecEnv of ``n_envs`` envs; with ``per_car`` one of their cars per sub-env (PerCarVecEnv)."""
+              env_wrapper: Any = None, per_car: bool = False, vec_env: str = "dummy"):
+    """A VecEnv of ``n_envs`` envs (``vec_env``: one of ``VEC_ENVS``; ``subproc=True`` is "subproc");
+    with ``per_car`` one of their cars per sub-env (``PerCarVecEnv``, whose trains step on threads)."""
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env = {vec_env!r}: allowed values are {list(VEC_ENVS)}")
+    subproc = subproc or vec_env == "subproc"
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -158,10 +167,13 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], s
         venv.seed(seed)
         return venv
 
+    from ..envs.vector_sb3 import ThreadedVecEnv
+
     kwargs = {"start_method": "spawn"} if subproc else None
+    cls = SubprocVecEnv if subproc else ThreadedVecEnv if vec_env == "threaded" else DummyVecEnv
     wrapper = wrapper_spec(env_wrapper)
     return make_vec_env(f"monorail_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
-                        vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv, vec_env_kwargs=kwargs,
+                        vec_env_cls=cls, vec_env_kwargs=kwargs,
                         wrapper_class=wrapper[0] if wrapper else None,
                         wrapper_kwargs=wrapper[1] if wrapper else None)
 
@@ -273,6 +285,7 @@ def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = 
 def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, seed: int = 0,
           conf_file: str | None = None, n_envs: int | None = None, eval_freq: int = 10_000,
           eval_episodes: int = 3, save_freq: int = 50_000, subproc: bool = False, progress: bool = True,
+          vec_env: str = "dummy",
           extra_env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """Train and save; returns the train_info record."""
     import stable_baselines3 as sb3
@@ -291,7 +304,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     torch.set_num_threads(1)
     env_wrapper = hp.get("env_wrapper")
     per_car = bool(hp.get("per_car", False))
-    env = make_envs(env_id, n, seed, env_kwargs, subproc, env_wrapper, per_car)
+    env = make_envs(env_id, n, seed, env_kwargs, subproc, env_wrapper, per_car, vec_env=vec_env)
     eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, env_wrapper=env_wrapper, per_car=per_car)
     # per car: every car is a sub-env, so SB3 counts car-steps; budgets and the curve count train steps
     agents_per_episode = eval_env.num_envs if per_car else 1
@@ -474,14 +487,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-freq", type=int, default=10_000, help="env steps between evaluations")
     parser.add_argument("--eval-episodes", type=int, default=3)
     parser.add_argument("--save-freq", type=int, default=50_000, help="env steps between checkpoints")
-    parser.add_argument("--subproc", action="store_true", help="SubprocVecEnv (spawn) instead of DummyVecEnv")
+    parser.add_argument("--subproc", action="store_true", help="SubprocVecEnv (spawn): --vec-env subproc")
+    parser.add_argument("--vec-env", choices=VEC_ENVS, default="dummy",
+                        help="step the envs in turn (dummy), on threads (threaded: pays on many cores) or in processes")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     out = Path(args.out or f"runs/train/{args.algo}_{args.env}_{args.seed}")
     try:
         info = train(args.algo, args.env, out, timesteps=args.timesteps, seed=args.seed, conf_file=args.conf_file,
                      n_envs=args.n_envs, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
-                     save_freq=args.save_freq, subproc=args.subproc, progress=not args.no_progress)
+                     save_freq=args.save_freq, subproc=args.subproc, progress=not args.no_progress,
+                     vec_env=args.vec_env)
     except ValueError as exc:
         parser.error(str(exc))
     print(f"trained {info['algo']} on {info['env_id']} for {info['timesteps']} steps in {info['wall_time_s']:.0f} s "

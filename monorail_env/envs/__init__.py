@@ -14,6 +14,8 @@ from typing import Any
 
 #: Where Gymnasium finds the env class (a string, so registration imports nothing heavy).
 ENTRY_POINT = "monorail_env.envs.monorail_train:MonorailTrainEnv"
+#: ``gym.make_vec``'s default for every id: N envs stepped on a thread pool (envs/vector.py).
+VECTOR_ENTRY_POINT = "monorail_env.envs.vector:make_threaded_vector_env"
 
 #: Registered ids: constructor kwargs on top of the class defaults. No id registers a TimeLimit:
 #: the env truncates by itself at episode_duration, so lengthening an episode is one kwarg. (Until
@@ -53,7 +55,7 @@ def register_envs() -> None:
     for env_id, spec in ENV_SPECS.items():
         if env_id in registry:
             continue
-        register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(spec))
+        register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT, kwargs=dict(spec))
 
 
 def __getattr__(name: str) -> Any:
@@ -65,4 +67,4 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "MonorailTrainEnv", "register_envs"]
+__all__ = ["ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "VECTOR_ENTRY_POINT", "MonorailTrainEnv", "register_envs"]

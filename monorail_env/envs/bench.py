@@ -5,7 +5,10 @@
 Each env is made with ``gym.make`` (so with Gymnasium's default wrappers), reset with a seed and
 stepped with random actions from its seeded action space, in one process on one thread; episodes
 that end are reset and the reset time is reported apart. HalfCheetah-v5 is measured in the same
-run, as the familiar yardstick. ``main(argv)`` is the entry point (for ``monorail bench-env``).
+run, as the familiar yardstick. ``--vector N`` also times the threaded vector env
+(``envs.vector.ThreadedVectorEnv``, ``gym.make_vec``'s default for the monorail ids) with N trains
+(default: one per core) against one env of the same id, in env steps per second over all trains.
+``main(argv)`` is the entry point (for ``monorail bench-env``).
 """
 
 from __future__ import annotations
@@ -103,6 +106,33 @@ def bench_env(env_id: str, steps: int = DEFAULT_STEPS, seed: int = 0) -> dict[st
     return result
 
 
+def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: int = 0) -> dict[str, Any]:
+    """Env steps/s (summed over the trains) of ``num_envs`` trains in the threaded vector env, and of a
+    one-env vector of the same id (the same overheads), each train ``steps`` steps with its autoresets
+    (the settling of a new episode included, as in training), measured in turn."""
+    from .vector import make_threaded_vector_env
+
+    if num_envs < 1:
+        raise ValueError(f"num_envs = {num_envs!r}: must be >= 1")
+    name = env_id.split(":")[-1]
+    kwargs = __import__("monorail_env.envs", fromlist=["ENV_SPECS"]).ENV_SPECS[name]
+    rates = {}
+    for n in (1, num_envs):
+        venv = make_threaded_vector_env(num_envs=n, **kwargs)
+        venv.action_space.seed(seed)
+        venv.reset(seed=seed)
+        for _ in range(WARMUP_STEPS):
+            venv.step(venv.action_space.sample())
+        t0 = time.perf_counter()
+        for _ in range(steps):  # every train the same steps, so the same autoresets, in both
+            venv.step(venv.action_space.sample())
+        rates[n] = n * steps / (time.perf_counter() - t0)
+        threads = venv.num_threads
+        venv.close()
+    return {"id": name, "num_envs": num_envs, "threads": threads, "env_steps_per_s": rates[num_envs],
+            "one_env_steps_per_s": rates[1], "speedup": rates[num_envs] / rates[1]}
+
+
 def _hardware() -> dict[str, Any]:
     from ..bench import hardware
 
@@ -116,15 +146,23 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help=f"env ids to time (default: every monorail id and {REFERENCE_ID})")
     parser.add_argument("--steps", type=int, default=DEFAULT_STEPS, help="timed env steps per id")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--vector", type=int, nargs="?", const=os.cpu_count() or 1, default=None, metavar="N",
+                        help="also time the threaded vector env with N trains (default N: one per core)")
+    parser.add_argument("--vector-ids", nargs="+", default=["MonorailTrain-v0", "MonorailTrain-v1"],
+                        help="ids for --vector")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     args = parser.parse_args(argv)
     if args.steps < 1:
         parser.error(f"--steps {args.steps}: must be >= 1")
+    if args.vector is not None and args.vector < 1:
+        parser.error(f"--vector {args.vector}: must be >= 1")
     import monorail_env  # noqa: F401 - registers the ids
 
     results = [bench_env(env_id, args.steps, args.seed) for env_id in args.ids]
+    vector = ([bench_vector(i, args.vector, args.steps, args.seed) for i in args.vector_ids]
+              if args.vector is not None else [])
     if args.json:
-        print(json.dumps({"hardware": _hardware(), "results": results}, indent=2))
+        print(json.dumps({"hardware": _hardware(), "results": results, "vector": vector}, indent=2))
         return 0
     hw = _hardware()
     print(f"{hw['cpu']}, python {hw['python']}, mujoco {hw['mujoco']}; one process, random actions, "
@@ -135,6 +173,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     for r in results:
         print(f"{r['id']:<24} {r['obs_dim']:>4} {r['act_dim']:>4} {1e3 * r['dt_s']:>6.1f} "
               f"{r['env_steps_per_s']:>9.0f} {r['env_steps_per_s_with_resets']:>9.0f} {r['real_time_factor']:>11.1f}")
+    ref = next((r for r in results if r["id"] == REFERENCE_ID), None)
+    if ref is not None:
+        for r in results:
+            if r["id"] != REFERENCE_ID:
+                print(f"{r['id']}: {r['env_steps_per_s'] / ref['env_steps_per_s']:.2f} x {REFERENCE_ID}")
+    for v in vector:
+        print(f"{v['id']}, threaded vector env, {v['num_envs']} trains on {v['threads']} threads: "
+              f"{v['env_steps_per_s']:.0f} env steps/s = {v['speedup']:.2f} x one env ({v['one_env_steps_per_s']:.0f})")
     return 0
 
 

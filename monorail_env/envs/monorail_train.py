@@ -675,6 +675,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._step_count = 0
         self._diverged = False
         self._ended: str | None = None  # why the episode ended, until the next reset()
+        self._pending: tuple | None = None  # between _step_begin and _step_end: (action, mode, command, error)
         self._ms_sum = np.zeros((n_cars, len(POINTS), 2))
         self._ms_steps = 0
         self._d1_max = np.zeros(n_cars)
@@ -743,6 +744,14 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply the damper commands for ``ctrl_dt`` and return what the floor sensors read."""
+        self._step_begin(action)
+        self._step_physics()
+        return self._step_end()
+
+    # A step in three phases, so that a batch of envs (envs/vector.py) can run the middle one, which
+    # holds no GIL (MuJoCo and the compiled kernel), on several cores at once.
+    def _step_begin(self, action: Any) -> None:
+        """Check the call and the action, and set the damper commands."""
         sim = self._require_sim()
         if self._diverged:
             raise RuntimeError("the simulation diverged in the last step; call reset() before step()")
@@ -750,7 +759,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             raise RuntimeError(f"the episode has ended ({self._ended}); call reset() before step()")
         a = self._validate_action(action)
         mode = self._config["action_mode"]
-        info: dict[str, Any] = {}
+        command = None
         if mode in ("force", "passive_offset"):
             command = a * self._force_scale_N
             sim.damper_command[self._ctrl_idx] = command
@@ -761,12 +770,29 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             command = damping_ratio(a)
             sim.damper_command[self._ctrl_idx] = command
         self._step_count += 1
-        steps_left = self._max_steps - self._step_count
+        self._pending = (a, mode, command, None)
+
+    def _step_physics(self) -> None:
+        """Advance the train (and its passive twin) by ``frame_skip`` physics steps."""
         try:
-            sim.step(self.frame_skip)
-            ms = sim.take_weighted_acceleration_ms()
+            self._sim.step(self.frame_skip)
             if self._twin is not None:
                 self._twin.step(self.frame_skip)
+        except SimulationDiverged as exc:
+            self._pending = (*self._pending[:3], exc)
+
+    def _step_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Read the sensors, the reward terms and the episode's end."""
+        sim = self._sim
+        _, mode, command, error = self._pending
+        self._pending = None
+        info: dict[str, Any] = {}
+        steps_left = self._max_steps - self._step_count
+        try:
+            if error is not None:
+                raise error
+            ms = sim.take_weighted_acceleration_ms()
+            if self._twin is not None:
                 ms_base = self._twin.take_weighted_acceleration_ms()
             obs = self._observe()
             if not (np.isfinite(ms).all() and np.isfinite(obs).all()):

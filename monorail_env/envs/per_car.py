@@ -29,6 +29,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from .monorail_train import REFERENCE_DAMPER_POWER_W, REFERENCE_WEIGHTED_MS, MonorailTrainEnv, d2_penalty
+from .vector import TrainStepper
 
 try:  # PettingZoo is an optional extra ([marl]); the VecEnv below does not need it
     from pettingzoo import ParallelEnv as _ParallelBase
@@ -152,8 +153,10 @@ def per_car_policy_action(predict: Callable[[np.ndarray], np.ndarray], slices: C
 class PerCarVecEnv(VecEnv):
     """SB3 ``VecEnv`` of ``len(env_fns) * n_cars`` sub-envs: every car of every train is one."""
 
-    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]]):
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None):
         self.trains = [fn().unwrapped for fn in env_fns]
+        # the trains step in phases on threads (envs/vector.py): their physics runs on every core
+        self._stepper = TrainStepper(self.trains, num_threads)
         self.slices = [CarSlices(e) for e in self.trains]
         n_cars = self.slices[0].n_cars
         if any(s.n_cars != n_cars for s in self.slices):
@@ -183,8 +186,12 @@ class PerCarVecEnv(VecEnv):
 
     def step_wait(self):
         obs_out, rew_out, done_out, infos = [], [], [], []
+        results = self._stepper.step([sl.join_actions(a) for sl, a in zip(self.slices, self._actions, strict=True)])
+        ended = [i for i, r in enumerate(results) if r[2] or r[3]]
+        fresh = dict(zip(ended, self._stepper.map(lambda i: self.trains[i].reset(seed=self._seeds[i]), ended),
+                         strict=True))
         for i, (env, sl) in enumerate(zip(self.trains, self.slices, strict=True)):
-            obs, _, terminated, truncated, info = env.step(sl.join_actions(self._actions[i]))
+            obs, _, terminated, truncated, info = results[i]
             rew = car_rewards(env, info)
             per = sl.split_obs(obs)
             done = terminated or truncated
@@ -202,7 +209,7 @@ class PerCarVecEnv(VecEnv):
                         ci["episode_summary"] = info.get("episode_summary")
                 car_infos.append(ci)
             if done:
-                obs, _ = env.reset(seed=self._seeds[i])
+                obs, _ = fresh[i]
                 self._seeds[i] = None
                 per = sl.split_obs(obs)
                 self._returns[rows] = 0.0
@@ -218,6 +225,7 @@ class PerCarVecEnv(VecEnv):
         return [s for s in self._seeds for _ in range(self.n_cars)]
 
     def close(self) -> None:
+        self._stepper.close()
         for env in self.trains:
             env.close()
 

@@ -1,0 +1,216 @@
+"""Batched envs in one process: N trains stepped concurrently on a thread pool.
+
+Both MuJoCo's ``mj_step`` and the force kernel (a compiled MuJoCo callback) run without Python's
+GIL, so the trains' physics, which is most of an env step, runs in parallel on the cores; the
+Python around it (observation, reward, ``info``) takes turns. Every env owns its MjData and its
+kernel arrays, and results are gathered in env order, so a batched run is bit-identical to N
+single envs with the same seeds (tested), whatever the thread timing.
+
+* ``ThreadedVectorEnv``: a ``gymnasium.vector.VectorEnv`` (Gymnasium 1.x semantics, autoreset
+  ``NEXT_STEP`` by default, or ``SAME_STEP`` / ``DISABLED``), the vector entry point of every id:
+  ``gym.make_vec("monorail_env:MonorailTrain-v1", num_envs=4)`` builds one (or name
+  ``vectorization_mode="vector_entry_point"``; ``"sync"`` / ``"async"`` still give Gymnasium's own).
+* ``vector_sb3.ThreadedVecEnv``: the same for stable-baselines3 (in its own module: it imports SB3).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from copy import deepcopy
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from gymnasium.vector.utils import concatenate, iterate
+
+
+def default_threads(num_envs: int) -> int:
+    """One thread per env (the calling thread counting as one), at most one per core."""
+    return max(1, min(num_envs, os.cpu_count() or 1))
+
+
+class TrainStepper:
+    """Runs work for a list of envs on ``num_threads`` threads (the calling thread one of them) and
+    steps bare ``MonorailTrainEnv`` in phases: every env's checks and commands in turn, all the
+    trains' physics at once (no GIL held), then each env's observation, reward and ``info`` in env
+    order as its physics finishes, so the Python of one overlaps the physics of the others."""
+
+    def __init__(self, envs: Sequence[Any], num_threads: int | None = None):
+        self.envs = list(envs)
+        n = len(self.envs)
+        threads = default_threads(n) if num_threads is None else int(num_threads)
+        if threads < 1:
+            raise ValueError(f"num_threads = {num_threads!r}: must be >= 1")
+        self.num_threads = threads
+        self._pool = (ThreadPoolExecutor(max_workers=threads - 1, thread_name_prefix="monorail-env")
+                      if threads > 1 else None)
+
+    def _run(self, work: Callable[[int], Any], finish: Callable[[int, Any], Any], indices: Sequence[int]) -> list[Any]:
+        """work(i) for each index on the threads, finish(i, work's result) on the calling thread in order."""
+        pending: dict[int, Any] = {}
+        if self._pool is not None:
+            pending = {i: self._pool.submit(work, i) for k, i in enumerate(indices) if k % self.num_threads}
+        # the calling thread does its share in order, finishing each env as soon as its work is done
+        return [finish(i, pending[i].result() if i in pending else work(i)) for i in indices]
+
+    def map(self, fn: Callable[[int], Any], indices: Sequence[int] | None = None) -> list[Any]:
+        """fn(i) for each env index (default: all), results in index order."""
+        return self._run(fn, lambda _i, out: out, range(len(self.envs)) if indices is None else list(indices))
+
+    def step(self, actions: Sequence[Any], reset: Sequence[bool] | None = None) -> list[tuple]:
+        """Each env's ``step(actions[i])`` result (or ``reset()``'s where ``reset[i]``), in env order."""
+        reset = [False] * len(self.envs) if reset is None else list(reset)
+        for i, env in enumerate(self.envs):
+            if not reset[i]:
+                env._step_begin(actions[i])
+
+        def work(i: int):
+            return self.envs[i].reset() if reset[i] else self.envs[i]._step_physics()
+
+        def finish(i: int, out: Any):
+            return out if reset[i] else self.envs[i]._step_end()
+
+        return self._run(work, finish, range(len(self.envs)))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+
+
+class ThreadedVectorEnv(SyncVectorEnv):
+    """``SyncVectorEnv``'s semantics, with the sub-envs' ``step`` and ``reset`` run on ``num_threads``
+    threads (the calling one among them; default: one per env, at most one per core).
+
+    Sub-envs that are bare ``MonorailTrainEnv`` (as ``gym.make_vec`` and ``make_threaded_vector_env``
+    build them) are stepped in phases (``TrainStepper``); other envs (wrapped, or not ours) have their
+    whole ``step`` run on the threads.
+    """
+
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None,
+                 copy: bool = True, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP):
+        super().__init__(env_fns, copy=copy, autoreset_mode=autoreset_mode)
+        self._stepper = TrainStepper(self.envs, num_threads)
+        self.num_threads = self._stepper.num_threads
+        from .monorail_train import MonorailTrainEnv
+
+        self._phased = all(type(env) is MonorailTrainEnv for env in self.envs)
+
+    def _map(self, fn: Callable[[int], Any]) -> list[Any]:
+        return self._stepper.map(fn)
+
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, int):
+            seeds = [seed + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} envs; give one per env")
+        mask = np.ones(self.num_envs, dtype=bool)
+        if options is not None and "reset_mask" in options:
+            options = dict(options)
+            mask = options.pop("reset_mask")
+            if not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (self.num_envs,)
+                    and mask.any()):
+                raise ValueError(f"options['reset_mask'] = {mask!r}: must be a numpy bool array of shape "
+                                 f"({self.num_envs},) with at least one True")
+
+        def one(i: int):
+            return self.envs[i].reset(seed=seeds[i], options=options) if mask[i] else None
+
+        results = self._map(one)
+        infos: dict[str, Any] = {}
+        for i, res in enumerate(results):
+            if res is None:
+                continue
+            self._env_obs[i], info = res
+            infos = self._add_info(infos, info, i)
+            self._rewards[i], self._terminations[i], self._truncations[i] = 0.0, False, False
+            self._autoreset_envs[i] = False
+        self._observations = concatenate(self.single_observation_space, self._env_obs, self._observations)
+        return (deepcopy(self._observations) if self.copy else self._observations), infos
+
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        acts = list(iterate(self.action_space, actions))
+        if self._phased:
+            return self._step_phased(acts)
+        mode = self.autoreset_mode
+
+        def one(i: int):
+            env = self.envs[i]
+            if mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
+                obs, info = env.reset()
+                return obs, 0.0, False, False, info, None
+            if mode == AutoresetMode.DISABLED and self._autoreset_envs[i]:
+                raise RuntimeError(f"env {i} ended and autoreset is disabled: reset it (reset_mask) before stepping")
+            obs, reward, terminated, truncated, info = env.step(acts[i])
+            final = None
+            if mode == AutoresetMode.SAME_STEP and (terminated or truncated):
+                final = {"final_obs": obs, "final_info": info}
+                obs, info = env.reset()
+            return obs, reward, terminated, truncated, info, final
+
+        infos: dict[str, Any] = {}
+        for i, (obs, reward, terminated, truncated, info, final) in enumerate(self._map(one)):
+            self._env_obs[i] = obs
+            self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
+            if final is not None:
+                infos = self._add_info(infos, final, i)
+            infos = self._add_info(infos, info, i)
+        self._observations = concatenate(self.single_observation_space, self._env_obs, self._observations)
+        self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
+        return (deepcopy(self._observations) if self.copy else self._observations, np.copy(self._rewards),
+                np.copy(self._terminations), np.copy(self._truncations), infos)
+
+    def _step_phased(self, acts: list[Any]) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._autoreset_envs.any():
+            i = int(np.argmax(self._autoreset_envs))
+            raise RuntimeError(f"env {i} ended and autoreset is disabled: reset it (reset_mask) before stepping")
+        resetting = [mode == AutoresetMode.NEXT_STEP and bool(r) for r in self._autoreset_envs]
+        infos: dict[str, Any] = {}
+        for i, out in enumerate(self._stepper.step(acts, reset=resetting)):
+            final = None
+            if resetting[i]:
+                (obs, info), reward, terminated, truncated = out, 0.0, False, False
+            else:
+                obs, reward, terminated, truncated, info = out
+                if mode == AutoresetMode.SAME_STEP and (terminated or truncated):
+                    final = {"final_obs": obs, "final_info": info}
+                    obs, info = self.envs[i].reset()
+            self._env_obs[i] = obs
+            self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
+            if final is not None:
+                infos = self._add_info(infos, final, i)
+            infos = self._add_info(infos, info, i)
+        self._observations = concatenate(self.single_observation_space, self._env_obs, self._observations)
+        self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
+        return (deepcopy(self._observations) if self.copy else self._observations, np.copy(self._rewards),
+                np.copy(self._terminations), np.copy(self._truncations), infos)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._stepper.close()
+        super().close_extras(**kwargs)
+
+
+def make_threaded_vector_env(num_envs: int = 1, num_threads: int | None = None,
+                             autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                             max_episode_steps: int | None = None, **env_kwargs: Any) -> ThreadedVectorEnv:
+    """The ids' ``vector_entry_point``: ``num_envs`` envs with ``env_kwargs`` (the id's and the user's)."""
+    from .monorail_train import MonorailTrainEnv
+
+    if int(num_envs) < 1:
+        raise ValueError(f"num_envs = {num_envs!r}: must be >= 1")
+
+    def make() -> gym.Env:
+        env: gym.Env = MonorailTrainEnv(**env_kwargs)
+        if max_episode_steps is not None and max_episode_steps > 0:
+            env = gym.wrappers.TimeLimit(env, max_episode_steps)
+        return env
+
+    return ThreadedVectorEnv([make] * int(num_envs), num_threads=num_threads, autoreset_mode=autoreset_mode)

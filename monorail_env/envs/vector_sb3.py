@@ -1,0 +1,49 @@
+"""stable-baselines3's vector env with the sub-envs stepped concurrently (see ``envs.vector``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from copy import deepcopy
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from .vector import default_threads
+
+
+class ThreadedVecEnv(DummyVecEnv):
+    """SB3's ``DummyVecEnv`` with the sub-envs stepped (and auto-reset, SB3's way: the terminal
+    observation in ``info["terminal_observation"]``) concurrently on a thread pool; bit-identical
+    to ``DummyVecEnv`` on the same envs and seeds."""
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], num_threads: int | None = None):
+        super().__init__(env_fns)
+        threads = default_threads(self.num_envs) if num_threads is None else int(num_threads)
+        if threads < 1:
+            raise ValueError(f"num_threads = {num_threads!r}: must be >= 1")
+        self._pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="monorail-vecenv")
+
+    def step_wait(self):
+        def one(i: int):
+            env = self.envs[i]
+            obs, reward, terminated, truncated, info = env.step(self.actions[i])
+            done = terminated or truncated
+            info["TimeLimit.truncated"] = truncated and not terminated
+            reset_info = None
+            if done:
+                info["terminal_observation"] = obs
+                obs, reset_info = env.reset()
+            return obs, reward, done, info, reset_info
+
+        for i, (obs, reward, done, info, reset_info) in enumerate(self._pool.map(one, range(self.num_envs))):
+            self.buf_rews[i], self.buf_dones[i], self.buf_infos[i] = reward, done, info
+            if reset_info is not None:
+                self.reset_infos[i] = reset_info
+            self._save_obs(i, obs)
+        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), deepcopy(self.buf_infos)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True)
+        super().close()

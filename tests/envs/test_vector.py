@@ -1,0 +1,124 @@
+"""The threaded vector envs against Gymnasium's SyncVectorEnv and SB3's DummyVecEnv: bit-identical
+batches (observations, rewards, ends, autoresets), whatever the threads' timing."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import monorail_env  # noqa: F401
+from monorail_env.envs.vector import ThreadedVectorEnv
+from monorail_env.envs.vector_sb3 import ThreadedVecEnv
+
+ID = "monorail_env:MonorailTrain-v1"
+SHORT = {"episode_duration": 0.25}  # 25 steps: the runs below cross episode ends
+
+
+def _fns(n: int):
+    return [lambda: gym.make(ID, **SHORT) for _ in range(n)]
+
+
+def _rollout(venv, steps: int, seed: int) -> list:
+    out = [venv.reset(seed=seed)[0]]
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, venv.action_space.shape).astype(np.float32)
+        obs, reward, terminated, truncated, info = venv.step(action)
+        out.append((obs, reward, terminated, truncated, info.get("_final_obs")))
+    return out
+
+
+def _assert_same(a: list, b: list) -> None:
+    np.testing.assert_array_equal(a[0], b[0])
+    for x, y in zip(a[1:], b[1:], strict=True):
+        for u, v in zip(x[:4], y[:4], strict=True):
+            np.testing.assert_array_equal(u, v)
+        assert (x[4] is None) == (y[4] is None)
+        if x[4] is not None:
+            np.testing.assert_array_equal(x[4], y[4])
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_threaded_vector_env_equals_sync_vector_env(mode):
+    threaded = ThreadedVectorEnv(_fns(3), num_threads=3, autoreset_mode=mode)
+    sync = SyncVectorEnv(_fns(3), autoreset_mode=mode)
+    a, b = _rollout(threaded, 60, seed=5), _rollout(sync, 60, seed=5)
+    assert any(x[2].any() or x[3].any() for x in a[1:])  # episodes did end and reset
+    _assert_same(a, b)
+    threaded.close()
+    sync.close()
+
+
+def test_make_vec_uses_the_threaded_env_by_default_and_sync_on_request():
+    venv = gym.make_vec(ID, num_envs=2, **SHORT)
+    assert isinstance(venv.unwrapped, ThreadedVectorEnv)
+    assert venv.observation_space.shape[0] == 2 and venv.unwrapped.num_threads >= 1
+    sync = gym.make_vec(ID, num_envs=2, vectorization_mode="sync", **SHORT)
+    _assert_same(_rollout(venv, 30, seed=1), _rollout(sync, 30, seed=1))
+    venv.close()
+    sync.close()
+
+
+def test_reset_mask_resets_only_the_masked_envs():
+    venv = ThreadedVectorEnv(_fns(2), num_threads=2)
+    obs0, _ = venv.reset(seed=3)
+    obs1, *_ = venv.step(np.zeros(venv.action_space.shape, np.float32))
+    obs2, _ = venv.reset(seed=[3, None], options={"reset_mask": np.array([True, False])})
+    np.testing.assert_array_equal(obs2[0], obs0[0])
+    np.testing.assert_array_equal(obs2[1], obs1[1])
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.array([False, False])})
+    venv.close()
+
+
+def test_sb3_threaded_vec_env_equals_dummy_vec_env():
+    threaded, dummy = ThreadedVecEnv(_fns(3), num_threads=3), DummyVecEnv(_fns(3))
+    for venv in (threaded, dummy):
+        venv.seed(11)
+    oa, ob = threaded.reset(), dummy.reset()
+    np.testing.assert_array_equal(oa, ob)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(60):
+        action = rng.uniform(-1, 1, (3, *threaded.action_space.shape)).astype(np.float32)
+        a, b = threaded.step(action), dummy.step(action)
+        for u, v in zip(a[:3], b[:3], strict=True):
+            np.testing.assert_array_equal(u, v)
+        for ia, ib in zip(a[3], b[3], strict=True):
+            assert ia.keys() == ib.keys()
+            if "terminal_observation" in ia:
+                ended += 1
+                np.testing.assert_array_equal(ia["terminal_observation"], ib["terminal_observation"])
+    assert ended >= 3
+    threaded.close()
+    dummy.close()
+
+
+def test_bad_thread_counts_are_refused():
+    with pytest.raises(ValueError, match="num_threads"):
+        ThreadedVectorEnv(_fns(1), num_threads=0)
+    with pytest.raises(ValueError, match="num_threads"):
+        ThreadedVecEnv(_fns(1), num_threads=0)
+
+
+def test_per_car_vec_env_on_threads_equals_one_thread():
+    from monorail_env.envs.per_car import PerCarVecEnv
+
+    threaded, serial = PerCarVecEnv(_fns(2), num_threads=2), PerCarVecEnv(_fns(2), num_threads=1)
+    for venv in (threaded, serial):
+        venv.seed(2)
+    np.testing.assert_array_equal(threaded.reset(), serial.reset())
+    rng = np.random.default_rng(1)
+    ended = 0
+    for _ in range(60):
+        action = rng.uniform(-1, 1, (threaded.num_envs, *threaded.action_space.shape)).astype(np.float32)
+        a, b = threaded.step(action), serial.step(action)
+        for u, v in zip(a[:3], b[:3], strict=True):
+            np.testing.assert_array_equal(u, v)
+        ended += int(a[2].sum())
+    assert ended > 0
+    threaded.close()
+    serial.close()
