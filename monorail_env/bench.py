@@ -78,7 +78,7 @@ def bench_model(n_cars: int, steps: int = DEFAULT_STEPS, repeats: int = DEFAULT_
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail bench", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail bench", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     parser.add_argument("--steps", type=int, default=DEFAULT_STEPS, help="physics steps per repeat")
     parser.add_argument("--repeats", type=int, default=DEFAULT_REPEATS, help="repeats (median reported)")

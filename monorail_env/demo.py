@@ -68,7 +68,7 @@ def per_car_table(run: pd.DataFrame, summary: pd.DataFrame, n_cars: int) -> pd.D
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail demo", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail demo", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--cars", type=int, default=4, help="number of cars (1 = single car)")
     parser.add_argument("--speed-kmh", type=float, default=80.0)
     parser.add_argument("--track-class", default="A", help="ISO 8608 class A-E")

@@ -120,7 +120,7 @@ def _merge(parts: list[dict[str, Counter]]) -> dict[str, Counter]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail fuzz", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail fuzz", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--steps", type=int, default=20_000, help="env steps in all (default 20000)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)

@@ -51,7 +51,7 @@ def bench_train(env_id: str, vec_env: str, n_envs: int = 4, timesteps: int = 819
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail bench-train", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail bench-train", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--id", default="MonorailTrain-v1", help="the monorail id")
     parser.add_argument("--timesteps", type=int, default=8192, help="timed env steps per run")
     parser.add_argument("--n-envs", type=int, default=4)

@@ -303,7 +303,7 @@ def plots(df: pd.DataFrame, traces: dict[str, Any], out: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail evaluate", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail evaluate", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--controllers", default="passive,mr_off,skyhook,groundhook,hybrid,add,sh_add,modal_skyhook",
                         help="comma-separated controllers (see the module help)")
     parser.add_argument("--quick", action="store_true", help="only MonorailTrain-v0, 80 km/h, class B, AW0")

@@ -1,4 +1,4 @@
-"""Classical semi-active damper laws (research note §4.3), as desired damper forces.
+"""Classical semi-active damper laws (each function cites its source), as desired damper forces.
 
 Conventions, for one damper: ``v_body`` is the car body's absolute velocity at the damper along its
 axis, ``v_wheel`` the bogie's, ``v_rel = v_body - v_wheel`` the damper's extension rate, ``a_body``

@@ -476,7 +476,7 @@ class SB3Policy:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail train", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail train", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--algo", choices=ALGOS, required=True)
     parser.add_argument("--env", default="MonorailTrain-v0", help="a registered id (without 'monorail_env:')")
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the YAML entry")

@@ -144,7 +144,7 @@ def coordinate_search(law: str, scenario: Scenario, seeds: list[int], duration_s
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail tune", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail tune", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--law", required=True)
     parser.add_argument("--env", default="MonorailTrain-v0")
     parser.add_argument("--speed-kmh", type=float, default=80.0)

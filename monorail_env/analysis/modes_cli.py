@@ -64,7 +64,7 @@ def _figure(df, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail modes", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail modes", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--n-cars", type=int, default=4, help=f"1..{MAX_CARS} (default 4)")
     parser.add_argument("--speed-kmh", type=float, default=80.0)
     parser.add_argument("--load-case", default="AW0", choices=LOAD_CASES)

@@ -141,7 +141,7 @@ def _hardware() -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Print env steps/s for each id and for HalfCheetah-v5 (``--json`` for machine-readable output)."""
-    parser = argparse.ArgumentParser(prog="monorail bench-env", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="monorail bench-env", description=__doc__.split("\n\n")[0].replace("``", ""))
     parser.add_argument("--ids", nargs="+", default=[*ENV_IDS, REFERENCE_ID],
                         help=f"env ids to time (default: every monorail id and {REFERENCE_ID})")
     parser.add_argument("--steps", type=int, default=DEFAULT_STEPS, help="timed env steps per id")

@@ -1,6 +1,7 @@
 """Running-safety (overturning) coefficients of a straddle monorail bogie and car.
 
-Definitions (paper-claims.md "Indices"; parameters.md §3.3):
+Definitions (the paper's, as copied into ``monorail_env/reproduction/paper_claims.yaml``; the
+sign conventions of docs/parameters.md):
 
 * running-wheel coefficient  D1 = (P2 − P1) / (P2 + P1), P = summed radial (vertical) force of
   the running tyres on one side of a bogie;

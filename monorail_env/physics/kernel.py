@@ -1,14 +1,19 @@
 """The per-physics-step force kernel: tyres, secondary suspension, couplers and traction.
 
 MuJoCo integrates the rigid bodies; every force element is computed here, in one numba-compiled
-function, because per-step numpy force laws are about 20x too slow for this model (measured, see
-docs/performance.md). The kernel reads poses and velocities from mjData and writes
-``qfrc_applied`` directly: every force-carrying body is either a free root body or a tyre hinged
-to one, so the generalized forces are cheap closed forms (MuJoCo's ``xfrc_applied`` would build a
-dense Jacobian per body, which costs more than the whole kernel). It allocates nothing.
+function, because per-step numpy force laws are about 20x too slow for this model (measured when
+the kernel was designed; README's performance section has today's step costs). The kernel reads
+poses and velocities from mjData and writes ``qfrc_applied`` directly: every force-carrying body
+is either a free root body or (``tyre_spin="mujoco"``) a tyre hinged to one, so the generalized
+forces are cheap closed forms (MuJoCo's ``xfrc_applied`` would build a dense Jacobian per body,
+which costs more than the whole kernel). With ``tyre_spin="kernel"`` (the default) the tyres are
+parts of their bogie and their spins are states integrated here (``_spin_tyre``). It allocates
+nothing.
 
-Conventions: x forward, y left, z up. Free-joint qvel is [v_world(3), omega_local(3)]. Every body
-that carries force elements has its CoM at its frame origin, so ``xpos`` is the CoM.
+Conventions: x forward, y left, z up. Free-joint qvel is [v_world(3), omega_local(3)], the linear
+velocity that of the body frame's origin; forces are accumulated as wrenches about that origin
+(``_apply``), so a body whose centre of mass is off its origin (a bogie carrying its tyres) is
+handled alike.
 """
 
 from __future__ import annotations

@@ -115,7 +115,7 @@ def reproduce(out: Path, plan: ReproductionPlan, workers: int, progress: bool = 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail reproduce", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="monorail reproduce", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--quick", action="store_true", help="3 seeds, 20 s runs, no sensitivity variants")
     parser.add_argument("--vehicle", default=None,
                         help="vehicle file: a name in configs/vehicle/ or a .yaml path (default: the scenarios')")

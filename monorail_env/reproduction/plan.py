@@ -10,7 +10,7 @@ from ..vehicle.layout import build_layout
 from .jobs import CurveJob, StraightJob
 
 #: Sensitivity variants of the train for the claims a rigid linear model does not produce by
-#: itself (the research note's candidates): vehicle overrides on the default parameter set.
+#: itself (candidates from the monorail literature): vehicle overrides on the default parameter set.
 SENSITIVITY_VARIANTS: dict[str, dict[str, Any]] = {
     "stiff_joint_rotation": {"coupler": {"joint_rotational_stiffness_Nmprad": 1.0e6}},
     "no_coupler_clearance": {"coupler": {"clearance_m": 0.0}},

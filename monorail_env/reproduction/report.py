@@ -23,10 +23,10 @@ WHAT_WOULD_HAVE_TO_CHANGE = {
     "C5": "As C4 for yaw: the couplers in our model barely restrain body yaw.",
     "C6": "Our Sperling index does rise with speed; where the shape (steep to 40 km/h, flatter above) differs, "
           "the beam PSD's shape (the paper's fitted alpha, beta, n are not given) sets it.",
-    "C7": "A linear rigid-body train with an axial bar coupler does not make the single car ride worse: the "
-          "research note's independent 18-DOF model agrees. The sensitivity table shows how much stiffer "
-          "coupler joints or draft gear move the difference; the paper's gap needs a coupling we do not have "
-          "(or parameters we do not have).",
+    "C7": "A linear rigid-body train with an axial bar coupler does not make the single car ride worse: an "
+          "independent 18-DOF linear model worked out for this project agrees. The sensitivity table shows how "
+          "much stiffer coupler joints or draft gear move the difference; the paper's gap needs a coupling we "
+          "do not have (or parameters we do not have).",
     "C8": "The ordering between train cars follows from the coupler's restraint of the end cars' yaw, which our "
           "couplers barely provide (see C5).",
     "C9": "D1 depends on the curve speed, the cant and the running-tyre track (0.25 m half track here [E]); the "
