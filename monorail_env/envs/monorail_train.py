@@ -30,6 +30,7 @@ from ..metrics.sperling import (
     sperling_from_weighted_rms,
 )
 from ..physics import kernel as K
+from ..physics.assembly import TYRE_SPIN_FORMULATIONS
 from ..physics.simulator import START_MARGIN_M, SimulationDiverged, TrainSimulator
 from ..sensors.accelerometers import ANGULAR, POINTS
 
@@ -64,7 +65,7 @@ REWARD_TERMS = ("reward_comfort_vertical", "reward_comfort_lateral", "reward_d2"
 #: Settings that ``reset(options=...)`` may change (they persist for later resets).
 RESET_OPTIONS = ("n_cars", "speed_kmh", "track_class", "irregularity", "irregularity_seed", "load_case",
                  "ctrl_dt", "sim_dt", "episode_duration", "track", "controlled_dampers", "action_mode",
-                 "vehicle", "vehicle_overrides")
+                 "vehicle", "vehicle_overrides", "tyre_spin")
 #: Largest rendered frame (the MJCF's offscreen buffer, pixels).
 MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 720
 #: Rendering: clip planes (m), beam drawn in segments of this length (m) this far beyond the
@@ -288,6 +289,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | load_case | "AW0" | passenger load "AW0"-"AW3" |
     | ctrl_dt | 0.01 | control step (s), a whole number of physics steps |
     | sim_dt | 0.001 | physics step (s), at most 0.00125 (the model diverges at 1.5 ms) |
+    | tyre_spin | "kernel" | "kernel": tyre spins integrated in the force kernel; "mujoco": hinged tyre bodies (0.2.0) |
     | episode_duration | 20.0 | s |
     | track | "straight_3km" | a track in configs/track/ ("straight_3km", "curve_r100") or a YAML path |
     | action_mode | "force" | "force", "current", "damping", "passive_offset" or "passive" |
@@ -337,6 +339,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       lateral term weighted 4x (passive on class B has a lateral weighted mean square a quarter of
       the vertical one, so equal relative changes in either direction now count alike); class B
       beams.
+    * 0.3.0, every id: the tyre spins are integrated in the force kernel (``tyre_spin="kernel"``)
+      instead of as 80 hinged MuJoCo bodies: the same physics (floor accelerations within 0.1 %,
+      tyre, traction and coupler forces within 2 %, modes within 1 %: tests/physics/test_tyre_spin.py)
+      at about half the cost per step; ``tyre_spin="mujoco"`` gives 0.2.0's trajectories bit for bit.
     * v0: initial release. (0.2.0 fixes for every id: no registered TimeLimit, the env truncates at
       episode_duration itself, so a longer episode needs no ``max_episode_steps``; step() after the
       episode's end raises until reset(); non-real actions are refused.)
@@ -352,6 +358,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         load_case: str = "AW0",
         ctrl_dt: float = 0.01,
         sim_dt: float = 0.001,
+        tyre_spin: str = "kernel",
         episode_duration: float = 20.0,
         action_mode: str = "force",
         controlled_dampers: str | Sequence[str] = "all",
@@ -381,8 +388,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ) -> None:
         EzPickle.__init__(
             self, n_cars=n_cars, speed_kmh=speed_kmh, track_class=track_class, load_case=load_case,
-            ctrl_dt=ctrl_dt, sim_dt=sim_dt, episode_duration=episode_duration, action_mode=action_mode,
-            controlled_dampers=controlled_dampers, track=track, irregularity=irregularity,
+            ctrl_dt=ctrl_dt, sim_dt=sim_dt, tyre_spin=tyre_spin, episode_duration=episode_duration,
+            action_mode=action_mode, controlled_dampers=controlled_dampers, track=track, irregularity=irregularity,
             irregularity_seed=irregularity_seed, vehicle=vehicle, vehicle_overrides=vehicle_overrides,
             comfort_weight_vertical=comfort_weight_vertical, comfort_weight_lateral=comfort_weight_lateral,
             d2_weight=d2_weight, d2_threshold=d2_threshold, energy_weight=energy_weight,
@@ -436,7 +443,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._diverged = False
         self._apply_config(self._validated({
             "n_cars": n_cars, "speed_kmh": speed_kmh, "track_class": track_class, "load_case": load_case,
-            "ctrl_dt": ctrl_dt, "sim_dt": sim_dt, "episode_duration": episode_duration,
+            "ctrl_dt": ctrl_dt, "sim_dt": sim_dt, "tyre_spin": tyre_spin, "episode_duration": episode_duration,
             "action_mode": action_mode, "controlled_dampers": controlled_dampers, "track": track,
             "irregularity": irregularity, "irregularity_seed": irregularity_seed,
             "vehicle": vehicle, "vehicle_overrides": vehicle_overrides,
@@ -464,6 +471,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             raise ValueError(f"ctrl_dt = {cfg['ctrl_dt']!r}: must be a whole number of physics steps "
                              f"(sim_dt = {sim_dt!r} s gives {ratio:.6g})")
         out["sim_dt"], out["ctrl_dt"] = sim_dt, ctrl_dt
+        if cfg["tyre_spin"] not in TYRE_SPIN_FORMULATIONS:
+            raise ValueError(f"tyre_spin = {cfg['tyre_spin']!r}: allowed values are {list(TYRE_SPIN_FORMULATIONS)}")
         duration = _number("episode_duration", cfg["episode_duration"], ctrl_dt, 1.0e5, "s (at least ctrl_dt)")
         out["episode_duration"] = duration
         if cfg["action_mode"] not in ACTION_MODES:
@@ -507,7 +516,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             "sim_dt_s": cfg["sim_dt"], "duration_s": cfg["episode_duration"],
             "record_rate_hz": 1.0 / cfg["sim_dt"], "seed": 0,
             "track": self._track_cache[os.fspath(cfg["track"])], "irregularity": irregularity,
-            "vehicle": cfg["vehicle"],
+            "vehicle": cfg["vehicle"], "tyre_spin": cfg["tyre_spin"],
         }
         try:
             return load_scenario(None, overrides=overrides)
@@ -517,7 +526,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     def _apply_config(self, cfg: dict[str, Any]) -> None:
         """Build (or reuse) the simulator for ``cfg`` and set up the spaces and index tables."""
         scenario = self._scenario(cfg)
-        key = (cfg["n_cars"], cfg["load_case"], os.fspath(cfg["track"]), cfg["sim_dt"],
+        key = (cfg["n_cars"], cfg["load_case"], os.fspath(cfg["track"]), cfg["sim_dt"], cfg["tyre_spin"],
                scenario.irregularity.sample_spacing_m, cfg["vehicle"], repr(cfg["vehicle_overrides"]),
                self.render_mode is not None)
         if self._sim is None or key != self._sim_key:
