@@ -82,7 +82,7 @@ tyres:
     longitudinal_slip_stiffness_N: 1.0e5  # [E]
     friction_coefficient: 0.7           # [E]
     rolling_resistance_coefficient: 0.01  # [E]
-  slip_speed_floor_mps: 5.0             # [E] numerical: slip is divided by max(|v|, this); keeps the spin mode stable at 1 ms
+  slip_speed_floor_mps: 5.0             # [E] numerical: slip is divided by max(|v|, this); at 1 ms the hinged tyres (tyre_spin: mujoco) need it to stay stable, the kernel-integrated spins do not
 
 secondary_suspension:
   air_spring_half_spacing_m: 0.95       # [E] lateral semi-spacing

@@ -1,0 +1,49 @@
+"""The Morris screening: its parameter mapping, and a tiny study end to end (resumable)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from monorail_env.analysis import sensitivity as S
+from monorail_env.config import load_vehicle
+
+
+def test_ranges_map_the_unit_cube_onto_each_parameters_range():
+    values = S.to_values(np.array([[0.0] * len(S.PARAMETERS), [1.0] * len(S.PARAMETERS)]))
+    np.testing.assert_allclose(values[0], [p.low for p in S.PARAMETERS])
+    np.testing.assert_allclose(values[1], [p.high for p in S.PARAMETERS])
+    middle = S.to_values(np.full((1, len(S.PARAMETERS)), 0.5))[0]
+    for p, v in zip(S.PARAMETERS, middle, strict=True):
+        assert v == pytest.approx(np.sqrt(p.low * p.high) if p.log else 0.5 * (p.low + p.high))
+
+
+def test_every_range_holds_the_default_value_and_the_overrides_reach_the_vehicle():
+    vehicle = load_vehicle()
+    values = S.to_values(np.full((1, len(S.PARAMETERS)), 0.3))[0]
+    changed = load_vehicle(overrides=S.overrides_for(values))
+    for p, v in zip(S.PARAMETERS, values, strict=True):
+        base = S._base_value(vehicle, p.path)
+        new = S._base_value(changed, p.path)
+        if p.path.endswith("]"):
+            i = int(p.path[:-1].split("[")[1])
+            base, new = base[i], new[i]
+        base = float(np.mean(base)) if np.ndim(base) else float(base)
+        assert p.low <= base <= p.high, p.path  # the default lies in the screened range
+        assert float(np.mean(new)) == pytest.approx(v), p.path
+
+
+def test_a_tiny_study_runs_and_resumes(tmp_path, monkeypatch):
+    """Two parameters, two trajectories, 6 s runs: Morris indices for every statistic; a second run
+    takes every sample from the cache (the job function is not called again)."""
+    monkeypatch.setattr(S, "PARAMETERS", S.PARAMETERS[12:13] + S.PARAMETERS[14:15])
+    samples, indices = S.run_study(2, 6.0, workers=1, out=tmp_path, progress=False)
+    assert len(samples) == 2 * (2 + 1)
+    assert set(indices.statistic) == set(S.STATISTICS)
+    assert np.isfinite(indices.mu_star).all() and (indices.mu_star >= 0).all()
+    assert np.isfinite(samples[list(S.STATISTICS)].to_numpy()).all()
+    calls = []
+    monkeypatch.setattr(S, "_job", lambda job: calls.append(job) or {})
+    again, _ = S.run_study(2, 6.0, workers=1, out=tmp_path, progress=False)
+    assert calls == []
+    np.testing.assert_array_equal(again.to_numpy(), samples.to_numpy())
