@@ -37,17 +37,24 @@ from ..config import load_vehicle
 class Parameter:
     """One [E] value: where it is in the vehicle file, its range and why."""
 
-    path: str  # "section.key" or "section.key[i]" for one entry of a list
+    path: str  # "section.key", "section.key[i]" or "section.key[i,j]" (list entries); "|" joins several
     low: float
     high: float
     why: str
     log: bool = True  # sampled uniformly in log (stiffness, damping) or linearly (masses, geometry)
+    factor: bool = False  # low..high scale the default values (several values moved together) instead
+
+    @property
+    def paths(self) -> list[str]:
+        return self.path.split("|")
 
 
 #: The screened [E] parameters and their plausible ranges (low, high) with the reason for each.
 PARAMETERS: tuple[Parameter, ...] = (
-    Parameter("car_body.middle.inertia_aw0_kgm2[1]", 2.6e5, 3.9e5, "pitch radius of gyration 4.0-4.9 m", log=False),
-    Parameter("car_body.middle.inertia_aw0_kgm2[0]", 1.7e4, 2.8e4, "roll radius of gyration 1.0-1.3 m", log=False),
+    Parameter("car_body.head.inertia_aw0_kgm2[1,2]|car_body.middle.inertia_aw0_kgm2[1,2]", 0.8, 1.2,
+              "pitch and yaw inertia of every car body x0.8-1.2 (radii of gyration +-10 %)", log=False, factor=True),
+    Parameter("car_body.head.inertia_aw0_kgm2[0]|car_body.middle.inertia_aw0_kgm2[0]", 0.7, 1.3,
+              "roll inertia of every car body x0.7-1.3 (underfloor equipment)", log=False, factor=True),
     Parameter("bogie.frame_mass_kg", 4000.0, 5600.0, "5.0-6.5 t bogies less the tyres", log=False),
     Parameter("tyres.running.radial_stiffness_Npm", 0.8e6, 2.0e6, "truck tyres 1006 mm at 40-60 kN, 0.9-1.1 MPa"),
     Parameter("tyres.running.radial_damping_Nspm", 1.5e3, 6.0e3, "rubber hysteresis 1.5-6 % of critical"),
@@ -62,7 +69,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("secondary_suspension.traction_link_stiffness_Npm", 2.0e6, 1.2e7, "rubber-bushed centre pivot link"),
     Parameter("coupler.joint_rotational_stiffness_Nmprad", 1.0e3, 1.0e6,
               "rubber joints: soft in rotation (docs/fidelity.md; stiffer is outside the plausible range)"),
-    Parameter("coupler.joint_translational_stiffness_Npm", 5.0e6, 8.0e7, "rubber joint, stiff in translation"),
+    Parameter("coupler.joint_translational_stiffness_Npm", 5.0e6, 3.0e7,
+              "rubber joint, stiff in translation (above ~3e7 the 150 kg bar needs a step under 1 ms)"),
     Parameter("coupler.first_slope_Npm", 1.0e6, 1.6e7, "draft gear before its knee"),
     Parameter("coupler.clearance_m", 0.0, 0.004, "0-4 mm free play (parameters §1.3: +-1.5 mm)", log=False),
 )
@@ -78,9 +86,9 @@ STATISTICS = {
 SPEED_KMH, SCENARIO = 80.0, "paper_straight"
 
 
-def _set(tree: dict[str, Any], path: str, value: float, base: Any) -> None:
-    """Write ``value`` at ``path`` of a nested override dict (a list entry replaces one element of
-    the base value's list)."""
+def _set(tree: dict[str, Any], path: str, value: float, base: Any, factor: bool) -> None:
+    """Write ``value`` (or, with ``factor``, the default times ``value``) at ``path`` of a nested
+    override dict; list entries replace elements of the list (as overridden so far, else the default)."""
     keys = path.split(".")
     last = keys[-1]
     node = tree
@@ -89,10 +97,11 @@ def _set(tree: dict[str, Any], path: str, value: float, base: Any) -> None:
     if last.endswith("]"):
         name, index = last[:-1].split("[")
         values = list(node.get(name, base))
-        values[int(index)] = value
+        for i in (int(x) for x in index.split(",")):
+            values[i] = float(base[i]) * value if factor else value
         node[name] = values
     else:
-        node[last] = value
+        node[last] = float(base) * value if factor else value
 
 
 def _base_value(vehicle: Any, path: str) -> Any:
@@ -105,11 +114,12 @@ def _base_value(vehicle: Any, path: str) -> Any:
 
 
 def overrides_for(values: np.ndarray) -> dict[str, Any]:
-    """The vehicle overrides of one sample (values in the parameters' own units)."""
+    """The vehicle overrides of one sample (values in the parameters' own units, or factors)."""
     vehicle = load_vehicle()
     out: dict[str, Any] = {}
     for p, v in zip(PARAMETERS, values, strict=True):
-        _set(out, p.path, float(v), _base_value(vehicle, p.path))
+        for path in p.paths:
+            _set(out, path, float(v), _base_value(vehicle, path), p.factor)
     return out
 
 

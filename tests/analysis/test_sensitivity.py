@@ -18,19 +18,26 @@ def test_ranges_map_the_unit_cube_onto_each_parameters_range():
         assert v == pytest.approx(np.sqrt(p.low * p.high) if p.log else 0.5 * (p.low + p.high))
 
 
+def _entries(value, path: str) -> list[float]:
+    if path.endswith("]"):
+        return [float(value[int(i)]) for i in path[:-1].split("[")[1].split(",")]
+    return [float(np.mean(value)) if np.ndim(value) else float(value)]
+
+
 def test_every_range_holds_the_default_value_and_the_overrides_reach_the_vehicle():
     vehicle = load_vehicle()
     values = S.to_values(np.full((1, len(S.PARAMETERS)), 0.3))[0]
     changed = load_vehicle(overrides=S.overrides_for(values))
     for p, v in zip(S.PARAMETERS, values, strict=True):
-        base = S._base_value(vehicle, p.path)
-        new = S._base_value(changed, p.path)
-        if p.path.endswith("]"):
-            i = int(p.path[:-1].split("[")[1])
-            base, new = base[i], new[i]
-        base = float(np.mean(base)) if np.ndim(base) else float(base)
-        assert p.low <= base <= p.high, p.path  # the default lies in the screened range
-        assert float(np.mean(new)) == pytest.approx(v), p.path
+        for path in p.paths:
+            base = _entries(S._base_value(vehicle, path), path)
+            new = _entries(S._base_value(changed, path), path)
+            if p.factor:
+                assert p.low <= 1.0 <= p.high, path  # the default is a factor of 1
+                np.testing.assert_allclose(new, np.array(base) * v, err_msg=path)
+            else:
+                assert all(p.low <= b <= p.high for b in base), path  # the default lies in the range
+                np.testing.assert_allclose(new, v, err_msg=path)
 
 
 def test_a_tiny_study_runs_and_resumes(tmp_path, monkeypatch):
