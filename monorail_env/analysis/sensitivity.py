@@ -227,6 +227,11 @@ def run_study(trajectories: int, duration_s: float, workers: int, out: Path, lev
     return samples, pd.DataFrame(rows)
 
 
+def _shown(path: str) -> str:
+    """A parameter path for a Markdown table cell ("|" joins paths in code, "&" in the table)."""
+    return path.replace("|", " & ")
+
+
 def _markdown(samples: pd.DataFrame, indices: pd.DataFrame, command: str, wall_s: float) -> str:
     lines = ["# Morris screening of the [E] parameters against the claim statistics\n",
              f"`{command}` ({len(samples)} samples, {wall_s:.0f} s). Every sample: the single car and the "
@@ -242,11 +247,12 @@ def _markdown(samples: pd.DataFrame, indices: pd.DataFrame, command: str, wall_s
     lines += ["| statistic | 1st (mu*, sigma) | 2nd | 3rd |", "|---|---|---|---|"]
     for name in STATISTICS:
         top = indices[indices.statistic == name].sort_values("mu_star", ascending=False).head(3)
-        cells = [f"{r.parameter} ({r.mu_star:.3g}, {r.sigma:.3g})" for r in top.itertuples()]
+        cells = [f"{_shown(r.parameter)} ({r.mu_star:.3g}, {r.sigma:.3g})" for r in top.itertuples()]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines.append("\n## The ranges\n")
     lines += ["| parameter | low | high | why |", "|---|---|---|---|"]
-    lines += [f"| {p.path} | {p.low:g} | {p.high:g} | {p.why} |" for p in PARAMETERS]
+    lines += [f"| {_shown(p.path)} | {p.low:g}{' x' if p.factor else ''} | {p.high:g}{' x' if p.factor else ''} "
+              f"| {p.why} |" for p in PARAMETERS]
     return "\n".join(lines) + "\n"
 
 
