@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     df = frequency_response(TrainSimulator(sc), freqs, tuple(args.inputs))
     out = Path(args.out)
     with staged_outputs(out) as stage:
-        df.to_csv(stage / "frf.csv", index=False)
+        df.to_csv(stage / "frf.csv", index=False, float_format="%.6g")
         (stage / "frf.md").write_text(_markdown(df, args))
         _figure(df, stage / "frf.png", args.inputs)
     print((out / "frf.md").read_text())
