@@ -204,6 +204,51 @@ def _apply_tyre(wrench, qfrc, xpos, bogie, spin_dof, ax, ay, az, qx, qy, qz, px,
 
 
 @nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _tyre_centre(spin_in_kernel, xpos, xmat, xipos, row, tyre_body, bogie):
+    """World position of a tyre's centre: a point of its bogie (kernel spins), or its body's CoM."""
+    if spin_in_kernel:
+        cx, cy, cz = _local_to_world(xmat[bogie], row[TF_POS], row[TF_POS + 1], row[TF_POS + 2])
+        return cx + xpos[bogie, 0], cy + xpos[bogie, 1], cz + xpos[bogie, 2]
+    return xipos[tyre_body, 0], xipos[tyre_body, 1], xipos[tyre_body, 2]
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _rolling_directions(m, bnx, bny, bnz):
+    """Rolling direction e (the bogie's x axis, rotation matrix ``m``, projected on the contact plane
+    of normal bn) and the side direction bn x e, for the tyres of one station."""
+    hn = m[0] * bnx + m[3] * bny + m[6] * bnz
+    ex = m[0] - hn * bnx
+    ey = m[3] - hn * bny
+    ez = m[6] - hn * bnz
+    inv = 1.0 / math.sqrt(ex * ex + ey * ey + ez * ez)
+    ex *= inv
+    ey *= inv
+    ez *= inv
+    return ex, ey, ez, bny * ez - bnz * ey, bnz * ex - bnx * ez, bnx * ey - bny * ex
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _slip_forces(kappa, tan_alpha, fn, c_kappa, c_alpha, mu):
+    """Longitudinal and side force of a tyre in contact (N) from its slip ratio and slip-angle
+    tangent, saturated on the friction ellipse mu * fn by tanh(|F| / limit); and that scale."""
+    if abs(tan_alpha) < 0.05:
+        alpha = tan_alpha * (1.0 - tan_alpha * tan_alpha * (1.0 / 3.0 - 0.2 * tan_alpha * tan_alpha))
+    else:
+        alpha = math.atan(tan_alpha)
+    fl = c_kappa * kappa
+    fs = -c_alpha * alpha
+    f_lim = mu * fn
+    f_t = math.sqrt(fl * fl + fs * fs)
+    ratio = f_t / f_lim
+    if ratio > 0.2:
+        scale = math.tanh(ratio) / ratio
+    else:  # series of tanh(r)/r, error below 1e-7
+        r2 = ratio * ratio
+        scale = 1.0 - r2 * (1.0 / 3.0 - r2 * (2.0 / 15.0 - r2 * (17.0 / 315.0)))
+    return fl * scale, fs * scale, scale
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
 def _slip_torque_slope(fn, scale, c_kappa, rroll, denom, ax, ay, az, qx, qy, qz, ex, ey, ez, nx, ny, nz):
     """d(axle torque of the contact force)/d(spin rate) (N m s/rad, <= 0): the stiff spin-slip
     coupling that ``_spin_tyre`` integrates implicitly. The longitudinal force's slope in the slip
@@ -401,26 +446,9 @@ def _ride_sensors(xmat, qvel, qacc, car_i, sens_points, sos, filt_state, acc_acc
                 acc_accum[ch, ACC_COUNT] += 1.0
 
 
-@nb.njit(cache=True, fastmath=True, error_model="numpy")
-def compute_forces(xpos, xmat, xipos, qvel, qfrc,
-                   tyre_i, tyre_f, bogie_i, car_i, bush_i, bush_f, damp_i, damp_f, damp_cmd,
-                   gp, frames, profiles, scratch, tyre_out, bush_out, damp_out, car_out,
-                   qacc, sens_points, sos, filt_state, acc_accum, wrench, free_i):
-    """Write every force element's generalized force into qfrc for the current state (one step)."""
-    if gp[GP_SENSORS_ON] > 0.0:
-        _ride_sensors(xmat, qvel, qacc, car_i, sens_points, sos, filt_state, acc_accum, gp[GP_DT],
-                      gp[GP_GRAVITY], gp[GP_VELOCITY_TAU])
-    qfrc[:] = 0.0
-    for k in range(free_i.shape[0]):
-        for j in range(6):
-            wrench[free_i[k, 0], j] = 0.0
-    track_ds = gp[GP_TRACK_DS]
-    prof_ds = gp[GP_PROF_DS]
-    half_w = gp[GP_HALF_WIDTH]
-    v_floor = gp[GP_SLIP_FLOOR]
-    dt = gp[GP_DT]
-
-    # ---- car bodies: position along the beam and speed (for traction and output) ------------------
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _cars(xpos, qvel, car_i, frames, track_ds, car_out):
+    """Car bodies: position along the beam and speed (for traction and output); their mean speed."""
     n_cars = car_i.shape[0]
     v_mean = 0.0
     for c in range(n_cars):
@@ -435,8 +463,12 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         car_out[c, CO_V] = v
         v_mean += v
     v_mean /= n_cars
+    return v_mean
 
-    # ---- train speed controller: one notch for every motor, as from a single master controller ----
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _speed_controller(gp, scratch, car_out, v_mean, dt):
+    """Train speed controller: one notch for every motor, as from a single master controller."""
     err = gp[GP_VREF] - v_mean
     f_max = gp[GP_FMAX]
     integ = scratch[SC_INTEGRAL]
@@ -448,10 +480,13 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         f_trac = f_max
     elif f_trac < -f_max:
         f_trac = -f_max
-    for c in range(n_cars):
+    for c in range(car_out.shape[0]):
         car_out[c, CO_TRACTION] = f_trac
 
-    # ---- irregularity fade-in by distance travelled by the head car --------------------------------
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _fade_gain(gp, car_out):
+    """The irregularity gain: faded in by the distance the head car has travelled."""
     gain = gp[GP_IRR_GAIN]
     fade_len = gp[GP_FADE_LEN]
     if fade_len > 0.0:
@@ -460,8 +495,12 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
             gain = 0.0
         elif travelled < fade_len:
             gain *= 0.5 - 0.5 * math.cos(math.pi * travelled / fade_len)
+    return gain
 
-    # ---- bogies: position along the beam, and the beam point and tangent there ---------------------
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _bogies(xpos, xmat, qvel, bogie_i, frames, track_ds, scratch):
+    """Bogies: position along the beam, the beam point and tangent there, their velocities (scratch)."""
     n_bogies = bogie_i.shape[0]
     frame_base = SC_BOGIE_S0 + n_bogies
     for b in range(n_bogies):
@@ -492,7 +531,12 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         scratch[o + 10] = qvel[dof + 1]
         scratch[o + 11] = qvel[dof + 2]
 
-    # ---- tyres --------------------------------------------------------------------------------------
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _tyres(xpos, xmat, xipos, qvel, qfrc, tyre_i, tyre_f, bogie_i, gp, frames, profiles, scratch, tyre_out,
+           car_out, wrench, track_ds, prof_ds, half_w, v_floor, dt, gain):
+    """Tyres: radial, side and longitudinal forces on the bogies, and the spins."""
+    frame_base = SC_BOGIE_S0 + bogie_i.shape[0]
     n_run_per_car = 0
     for t in range(tyre_i.shape[0]):
         if tyre_i[t, TI_KIND] == 0 and tyre_i[t, TI_CAR] == 0:
@@ -505,15 +549,7 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         kind = tyre_i[t, TI_KIND]
         side = tyre_f[t, TF_SIDE]
         radius = tyre_f[t, TF_RADIUS]
-        if spin_in_kernel:  # the tyre centre is a point of the bogie
-            cx, cy, cz = _local_to_world(xmat[bb], tyre_f[t, TF_POS], tyre_f[t, TF_POS + 1], tyre_f[t, TF_POS + 2])
-            cx += xpos[bb, 0]
-            cy += xpos[bb, 1]
-            cz += xpos[bb, 2]
-        else:
-            cx = xipos[tb, 0]
-            cy = xipos[tb, 1]
-            cz = xipos[tb, 2]
+        cx, cy, cz = _tyre_centre(spin_in_kernel, xpos, xmat, xipos, tyre_f[t], tb, bb)
         # beam frame at the tyre's station: one Newton step from the bogie's projection
         o = frame_base + SC_PER_BOGIE * bi
         if tyre_i[t, TI_NEW_STATION] == 1:
@@ -558,20 +594,9 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         m = xmat[bb]
         if tyre_i[t, TI_NEW_STATION] == 1:
             if kind == 0:
-                bnx, bny, bnz = ux, uy, uz
+                ex, ey, ez, s0x, s0y, s0z = _rolling_directions(m, ux, uy, uz)
             else:
-                bnx, bny, bnz = nx, ny, nz
-            hn = m[0] * bnx + m[3] * bny + m[6] * bnz
-            ex = m[0] - hn * bnx
-            ey = m[3] - hn * bny
-            ez = m[6] - hn * bnz
-            inv = 1.0 / math.sqrt(ex * ex + ey * ey + ez * ez)
-            ex *= inv
-            ey *= inv
-            ez *= inv
-            s0x = bny * ez - bnz * ey
-            s0y = bnz * ex - bnx * ez
-            s0z = bnx * ey - bny * ex
+                ex, ey, ez, s0x, s0y, s0z = _rolling_directions(m, nx, ny, nz)
         face = 1.0 if kind == 0 else side
         sx = face * s0x
         sy = face * s0y
@@ -601,24 +626,9 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
             denom = v_floor
         scale = 1.0
         if fn > 0.0:
-            kappa = -(slx * ex + sly * ey + slz * ez) / denom
-            tan_alpha = (vcx * sx + vcy * sy + vcz * sz) / denom
-            if abs(tan_alpha) < 0.05:
-                alpha = tan_alpha * (1.0 - tan_alpha * tan_alpha * (1.0 / 3.0 - 0.2 * tan_alpha * tan_alpha))
-            else:
-                alpha = math.atan(tan_alpha)
-            fl = tyre_f[t, TF_CKAPPA] * kappa
-            fs = -tyre_f[t, TF_CALPHA] * alpha
-            f_lim = tyre_f[t, TF_MU] * fn
-            f_t = math.sqrt(fl * fl + fs * fs)
-            ratio = f_t / f_lim
-            if ratio > 0.2:
-                scale = math.tanh(ratio) / ratio
-            else:  # series of tanh(r)/r, error below 1e-7
-                r2 = ratio * ratio
-                scale = 1.0 - r2 * (1.0 / 3.0 - r2 * (2.0 / 15.0 - r2 * (17.0 / 315.0)))
-            fl *= scale
-            fs *= scale
+            fl, fs, scale = _slip_forces(-(slx * ex + sly * ey + slz * ez) / denom,
+                                         (vcx * sx + vcy * sy + vcz * sz) / denom, fn, tyre_f[t, TF_CKAPPA],
+                                         tyre_f[t, TF_CALPHA], tyre_f[t, TF_MU])
         fx = fn * vx_ + fl * ex + fs * sx
         fy = fn * vy_ + fl * ey + fs * sy
         fz = fn * vz_ + fl * ez + fs * sz
@@ -645,7 +655,10 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         tyre_out[t, TO_SIDE] = fs
         tyre_out[t, TO_LONG] = fl
 
-    # ---- bushings: air springs, traction links, bump stops, coupler rubber joints ------------------
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _bushings(xpos, xmat, qvel, bush_i, bush_f, bush_out, wrench):
+    """Bushings: air springs, traction links, bump stops, coupler rubber joints and draft gears."""
     for e in range(bush_i.shape[0]):
         a = bush_i[e, BU_A]
         adof = bush_i[e, BU_ADOF]
@@ -713,7 +726,10 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
             _apply_torque(wrench, a, twx, twy, twz)
             _apply_torque(wrench, bb, -twx, -twy, -twz)
 
-    # ---- dampers: the slots a semi-active controller takes over -------------------------------------
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _dampers(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt):
+    """Dampers: the slots a semi-active controller takes over (passive, or an MR damper by mode)."""
     for e in range(damp_i.shape[0]):
         a = damp_i[e, DI_A]
         adof = damp_i[e, DI_ADOF]
@@ -771,6 +787,34 @@ def compute_forces(xpos, xmat, xipos, qvel, qfrc,
         _apply(wrench, xpos, bb, mx, my, mz, f * nx_, f * ny_, f * nz_)
         _apply(wrench, xpos, a, mx, my, mz, -f * nx_, -f * ny_, -f * nz_)
 
+
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
+def compute_forces(xpos, xmat, xipos, qvel, qfrc,
+                   tyre_i, tyre_f, bogie_i, car_i, bush_i, bush_f, damp_i, damp_f, damp_cmd,
+                   gp, frames, profiles, scratch, tyre_out, bush_out, damp_out, car_out,
+                   qacc, sens_points, sos, filt_state, acc_accum, wrench, free_i):
+    """Write every force element's generalized force into qfrc for the current state (one step)."""
+    if gp[GP_SENSORS_ON] > 0.0:
+        _ride_sensors(xmat, qvel, qacc, car_i, sens_points, sos, filt_state, acc_accum, gp[GP_DT],
+                      gp[GP_GRAVITY], gp[GP_VELOCITY_TAU])
+    qfrc[:] = 0.0
+    for k in range(free_i.shape[0]):
+        for j in range(6):
+            wrench[free_i[k, 0], j] = 0.0
+    track_ds = gp[GP_TRACK_DS]
+    prof_ds = gp[GP_PROF_DS]
+    half_w = gp[GP_HALF_WIDTH]
+    v_floor = gp[GP_SLIP_FLOOR]
+    dt = gp[GP_DT]
+
+    v_mean = _cars(xpos, qvel, car_i, frames, track_ds, car_out)
+    _speed_controller(gp, scratch, car_out, v_mean, dt)
+    gain = _fade_gain(gp, car_out)
+    _bogies(xpos, xmat, qvel, bogie_i, frames, track_ds, scratch)
+    _tyres(xpos, xmat, xipos, qvel, qfrc, tyre_i, tyre_f, bogie_i, gp, frames, profiles, scratch, tyre_out,
+           car_out, wrench, track_ds, prof_ds, half_w, v_floor, dt, gain)
+    _bushings(xpos, xmat, qvel, bush_i, bush_f, bush_out, wrench)
+    _dampers(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt)
     _flush(qfrc, xmat, wrench, free_i)
 
 
