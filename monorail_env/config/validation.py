@@ -83,21 +83,70 @@ def _check_range(path: str, value: float, meta: Mapping[str, Any]) -> None:
         raise ConfigError(f"{path} = {value!r}: allowed values are {sorted(meta['choices'])}")
 
 
+def _convert_union(path: str, value: Any, args: tuple, meta: Mapping[str, Any]) -> Any:
+    if value is None and type(None) in args:
+        return None
+    errors = []
+    for arg in (a for a in args if a is not type(None)):
+        try:
+            return _convert(path, value, arg, meta)
+        except ConfigError as exc:
+            errors.append(str(exc))
+    raise ConfigError(errors[0] if len(errors) == 1 else f"{path} = {value!r}: " + "; ".join(errors))
+
+
+def _convert_tuple(path: str, value: Any, args: tuple, meta: Mapping[str, Any]) -> tuple:
+    if not isinstance(value, list | tuple):
+        raise ConfigError(f"{path} = {value!r}: expected a list")
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(_convert(f"{path}[{i}]", v, args[0], meta) for i, v in enumerate(value))
+    if len(value) != len(args):
+        raise ConfigError(f"{path} = {value!r}: expected exactly {len(args)} values")
+    return tuple(_convert(f"{path}[{i}]", v, a, meta) for i, (v, a) in enumerate(zip(value, args, strict=True)))
+
+
+def _to_bool(path: str, value: Any, meta: Mapping[str, Any]) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{path} = {value!r}: expected true or false")
+    return value
+
+
+def _to_float(path: str, value: Any, meta: Mapping[str, Any]) -> float:
+    if isinstance(value, str) and _YAML11_FLOAT.match(value.strip()):
+        value = float(value)  # PyYAML reads "1e6" (no sign in the exponent) as a string
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{path} = {value!r}: expected a number")
+    value = float(value)
+    _check_range(path, value, meta)
+    return value
+
+
+def _to_int(path: str, value: Any, meta: Mapping[str, Any]) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{path} = {value!r}: expected an integer")
+    _check_range(path, value, meta)
+    return value
+
+
+def _to_str(path: str, value: Any, meta: Mapping[str, Any]) -> str:
+    if not isinstance(value, str):
+        raise ConfigError(f"{path} = {value!r}: expected a string")
+    if "choices" in meta and value not in meta["choices"]:
+        raise ConfigError(f"{path} = {value!r}: allowed values are {sorted(meta['choices'])}")
+    return value
+
+
+#: How a field of each scalar type is read (anything else is taken as it is).
+_SCALARS = {bool: _to_bool, float: _to_float, int: _to_int, str: _to_str}
+
+
 def _convert(path: str, value: Any, tp: Any, meta: Mapping[str, Any]) -> Any:
+    """``value`` as the field type ``tp`` (unions, literals, nested dataclasses, tuples, scalars)."""
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin in (typing.Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        non_none = [a for a in args if a is not type(None)]
-        errors = []
-        for arg in non_none:
-            try:
-                return _convert(path, value, arg, meta)
-            except ConfigError as exc:
-                errors.append(str(exc))
-        raise ConfigError(errors[0] if len(errors) == 1 else f"{path} = {value!r}: " + "; ".join(errors))
-    if typing.get_origin(tp) is typing.Literal:
+        return _convert_union(path, value, args, meta)
+    if origin is typing.Literal:
         if value not in args:
             raise ConfigError(f"{path} = {value!r}: allowed values are {list(args)}")
         return value
@@ -108,37 +157,9 @@ def _convert(path: str, value: Any, tp: Any, meta: Mapping[str, Any]) -> Any:
             raise ConfigError(f"{path} = {value!r}: expected a mapping of {tp.__name__} fields")
         return from_dict(tp, value, path)
     if origin is tuple:
-        if not isinstance(value, list | tuple):
-            raise ConfigError(f"{path} = {value!r}: expected a list")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(f"{path}[{i}]", v, args[0], meta) for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ConfigError(f"{path} = {value!r}: expected exactly {len(args)} values")
-        return tuple(_convert(f"{path}[{i}]", v, a, meta) for i, (v, a) in enumerate(zip(value, args, strict=True)))
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{path} = {value!r}: expected true or false")
-        return value
-    if tp is float:
-        if isinstance(value, str) and _YAML11_FLOAT.match(value.strip()):
-            value = float(value)  # PyYAML reads "1e6" (no sign in the exponent) as a string
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{path} = {value!r}: expected a number")
-        value = float(value)
-        _check_range(path, value, meta)
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{path} = {value!r}: expected an integer")
-        _check_range(path, value, meta)
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{path} = {value!r}: expected a string")
-        if "choices" in meta and value not in meta["choices"]:
-            raise ConfigError(f"{path} = {value!r}: allowed values are {sorted(meta['choices'])}")
-        return value
-    return value
+        return _convert_tuple(path, value, args, meta)
+    converter = _SCALARS.get(tp)
+    return value if converter is None else converter(path, value, meta)
 
 
 def from_dict(cls: type[T], data: Mapping[str, Any], path: str = "") -> T:

@@ -141,6 +141,22 @@ def _coefficient(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.divide(np.abs(a - b), total, out=np.ones_like(total), where=total > 0.0)
 
 
+def _controlled_dampers(cd: Any) -> str | tuple[str, ...]:
+    """The ``controlled_dampers`` setting checked: a group name, or a tuple of distinct damper names
+    (whether they exist is checked against the train, once it is built)."""
+    if isinstance(cd, str):
+        if cd not in DAMPER_GROUPS:
+            raise ValueError(f"controlled_dampers = {cd!r}: allowed values are {list(DAMPER_GROUPS)} "
+                             "or a list of damper names")
+        return cd
+    if not isinstance(cd, Sequence) or not cd or not all(isinstance(x, str) for x in cd):
+        raise ValueError(f"controlled_dampers = {cd!r}: expected {list(DAMPER_GROUPS)} or a non-empty "
+                         "list of damper names")
+    if len(set(cd)) != len(cd):
+        raise ValueError(f"controlled_dampers = {list(cd)!r}: each damper may appear only once")
+    return tuple(cd)
+
+
 class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     r"""Semi-active (MR) damper control of a straddle-type monorail train on a rough beam.
 
@@ -477,18 +493,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         out["episode_duration"] = duration
         if cfg["action_mode"] not in ACTION_MODES:
             raise ValueError(f"action_mode = {cfg['action_mode']!r}: allowed values are {list(ACTION_MODES)}")
-        cd = cfg["controlled_dampers"]
-        if isinstance(cd, str):
-            if cd not in DAMPER_GROUPS:
-                raise ValueError(f"controlled_dampers = {cd!r}: allowed values are {list(DAMPER_GROUPS)} "
-                                 "or a list of damper names")
-        else:
-            if not isinstance(cd, Sequence) or not cd or not all(isinstance(x, str) for x in cd):
-                raise ValueError(f"controlled_dampers = {cd!r}: expected {list(DAMPER_GROUPS)} or a non-empty "
-                                 "list of damper names")
-            if len(set(cd)) != len(cd):
-                raise ValueError(f"controlled_dampers = {list(cd)!r}: each damper may appear only once")
-            out["controlled_dampers"] = tuple(cd)
+        out["controlled_dampers"] = _controlled_dampers(cfg["controlled_dampers"])
         seed = cfg["irregularity_seed"]
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0):
             raise ValueError(f"irregularity_seed = {seed!r}: must be None or an integer >= 0")
