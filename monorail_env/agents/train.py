@@ -145,7 +145,7 @@ VEC_ENVS = ("dummy", "threaded", "subproc")
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], subproc: bool = False,
-              env_wrapper: Any = None, per_car: bool = False, vec_env: str = "dummy"):
+              env_wrapper: Any = None, per_car: bool | dict[str, Any] = False, vec_env: str = "dummy"):
     """A VecEnv of ``n_envs`` envs (``vec_env``: one of ``VEC_ENVS``; ``subproc=True`` is "subproc");
     with ``per_car`` one of their cars per sub-env (``PerCarVecEnv``, whose trains step on threads)."""
     if vec_env not in VEC_ENVS:
@@ -163,7 +163,9 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], s
 
         if env_wrapper or subproc:
             raise ValueError("per_car runs every train in one process and takes no env_wrapper")
-        venv = PerCarVecEnv([lambda: gym.make(f"monorail_env:{env_id}", **env_kwargs) for _ in range(n_envs)])
+        options = per_car if isinstance(per_car, dict) else {}  # e.g. {comfort_point_power: 4}
+        venv = PerCarVecEnv([lambda: gym.make(f"monorail_env:{env_id}", **env_kwargs) for _ in range(n_envs)],
+                            **options)
         venv.seed(seed)
         return venv
 
@@ -303,7 +305,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     set_random_seed(seed)
     torch.set_num_threads(1)
     env_wrapper = hp.get("env_wrapper")
-    per_car = bool(hp.get("per_car", False))
+    per_car = hp.get("per_car", False)  # true, or a mapping of PerCarVecEnv options
     env = make_envs(env_id, n, seed, env_kwargs, subproc, env_wrapper, per_car, vec_env=vec_env)
     eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, env_wrapper=env_wrapper, per_car=per_car)
     # per car: every car is a sub-env, so SB3 counts car-steps; budgets and the curve count train steps

@@ -72,15 +72,31 @@ class CarSlices:
         return out
 
 
-def car_rewards(env: MonorailTrainEnv, info: dict[str, Any]) -> np.ndarray:
+def _point_mean(ms: np.ndarray, power: float) -> np.ndarray:
+    """Power mean over a car's floor points (axis 1): the mean at 1, towards the worst point above."""
+    return (np.mean(ms**power, axis=1)) ** (1.0 / power)
+
+
+def car_rewards(env: MonorailTrainEnv, info: dict[str, Any], point_power: float = 1.0) -> np.ndarray:
     """Per car: comfort (vertical + lateral), its bogies' D2 penalty, its dampers' energy and the
-    shared termination term, computed from the base step's ``info`` as the base reward is."""
+    shared termination term, computed from the base step's ``info`` as the base reward is.
+
+    ``point_power`` > 1 weighs a car's floor points by a power mean of their weighted mean squares
+    instead of their mean (the controlled train's minus the twin's): the Sperling index of a car is
+    its worst point's, and the mean lets a policy trade the worst point for the others."""
     ms = info["weighted_acceleration_ms"]
-    if "baseline_weighted_acceleration_ms" in info:
-        ms = ms - info["baseline_weighted_acceleration_ms"]
+    base = info.get("baseline_weighted_acceleration_ms")
+    if point_power == 1.0:
+        if base is not None:
+            ms = ms - base
+        vertical, lateral = ms[:, :, 0].mean(axis=1), ms[:, :, 1].mean(axis=1)
+    else:
+        vertical, lateral = _point_mean(ms[:, :, 0], point_power), _point_mean(ms[:, :, 1], point_power)
+        if base is not None:
+            vertical = vertical - _point_mean(base[:, :, 0], point_power)
+            lateral = lateral - _point_mean(base[:, :, 1], point_power)
     n_cars = ms.shape[0]
-    comfort = -(env.comfort_weight_vertical * ms[:, :, 0].mean(axis=1)
-                + env.comfort_weight_lateral * ms[:, :, 1].mean(axis=1)) / REFERENCE_WEIGHTED_MS
+    comfort = -(env.comfort_weight_vertical * vertical + env.comfort_weight_lateral * lateral) / REFERENCE_WEIGHTED_MS
     d2 = np.asarray(info["d2"], dtype=float)
     pen = np.array([-env.d2_weight * d2_penalty(float(x), env.d2_threshold) for x in d2])
     power = np.asarray(info["damper_power"], dtype=float)  # the controlled dampers, car by car
@@ -153,7 +169,12 @@ def per_car_policy_action(predict: Callable[[np.ndarray], np.ndarray], slices: C
 class PerCarVecEnv(VecEnv):
     """SB3 ``VecEnv`` of ``len(env_fns) * n_cars`` sub-envs: every car of every train is one."""
 
-    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None):
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None,
+                 comfort_point_power: float = 1.0):
+        if not (np.isfinite(comfort_point_power) and comfort_point_power >= 1.0):
+            raise ValueError(f"comfort_point_power = {comfort_point_power!r}: must be a finite number >= 1 "
+                             "(1: the mean of a car's floor points; larger: towards its worst point)")
+        self.comfort_point_power = float(comfort_point_power)
         self.trains = [fn().unwrapped for fn in env_fns]
         # the trains step in phases on threads (envs/vector.py): their physics runs on every core
         self._stepper = TrainStepper(self.trains, num_threads)
@@ -192,7 +213,7 @@ class PerCarVecEnv(VecEnv):
                          strict=True))
         for i, (env, sl) in enumerate(zip(self.trains, self.slices, strict=True)):
             obs, _, terminated, truncated, info = results[i]
-            rew = car_rewards(env, info)
+            rew = car_rewards(env, info, self.comfort_point_power)
             per = sl.split_obs(obs)
             done = terminated or truncated
             rows = slice(i * self.n_cars, (i + 1) * self.n_cars)

@@ -89,3 +89,24 @@ def test_refuses_unequal_cars_and_agent_changing_options():
     pz = MonorailPerCarEnv(_base())
     with pytest.raises(ValueError, match=r"options\['n_cars'\]: changes the agents"):
         pz.reset(options={"n_cars": 2})
+
+
+def test_point_power_moves_the_comfort_term_from_the_mean_to_the_worst_point():
+    from types import SimpleNamespace
+
+    from monorail_env.envs.monorail_train import REFERENCE_WEIGHTED_MS
+    from monorail_env.envs.per_car import PerCarVecEnv, car_rewards
+
+    env = SimpleNamespace(comfort_weight_vertical=0.0, comfort_weight_lateral=1.0, d2_weight=0.0, d2_threshold=0.6,
+                          energy_weight=0.0)
+    ms = np.zeros((2, 3, 2))
+    ms[:, :, 1] = [[1.0, 2.0, 4.0], [3.0, 3.0, 3.0]]
+    base = np.full((2, 3, 2), 1.0)
+    info = {"weighted_acceleration_ms": ms, "baseline_weighted_acceleration_ms": base, "d2": np.zeros(2),
+            "damper_power": np.zeros(12), "reward_termination": 0.0}
+    mean = car_rewards(env, info) * REFERENCE_WEIGHTED_MS
+    np.testing.assert_allclose(mean, [-(7 / 3 - 1), -(3 - 1)])
+    worst = car_rewards(env, info, point_power=200.0) * REFERENCE_WEIGHTED_MS
+    np.testing.assert_allclose(worst, [-(4 - 1), -(3 - 1)], rtol=0.01)
+    with pytest.raises(ValueError, match="comfort_point_power"):
+        PerCarVecEnv([], comfort_point_power=0.5)
