@@ -8,6 +8,9 @@ from a fresh interpreter.
 from importlib.metadata import PackageNotFoundError, version
 
 from .envs import register_envs as _register_envs
+from .physics.compile_cache import configure as _configure_numba_cache
+
+_configure_numba_cache()  # before any module of ours is compiled: a read-only install caches elsewhere
 
 try:
     __version__ = version("monorail-env")

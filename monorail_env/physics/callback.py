@@ -20,6 +20,7 @@ from numba import carray, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from .compile_cache import note_first_compile
 from .kernel import compute_forces
 
 #: Simulators alive at once in one process (each registry row is one mjData).
@@ -107,6 +108,7 @@ def install() -> None:
     global _callback
     with _lock:
         if _callback is None:
+            note_first_compile()
             _callback = _make_callback(_registry.ctypes.data)
         current = mujoco.get_mjcb_control()
         if current is None or getattr(current, "value", current) != _callback.address:

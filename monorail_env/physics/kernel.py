@@ -20,8 +20,12 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
-import numpy as np
+from .compile_cache import configure as _configure_cache
+
+_configure_cache()  # before numba compiles anything here: a read-only install caches elsewhere
+
+import numba as nb  # noqa: E402
+import numpy as np  # noqa: E402
 
 # ---- column layouts of the element tables (shared with the assembly code) -----------------------
 # tyre_i: integer columns
