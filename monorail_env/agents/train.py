@@ -251,6 +251,59 @@ def latest_checkpoint(folder: Path, prefix: str) -> tuple[Path, int] | None:
     return best
 
 
+#: Files of a run folder that a policy needs (``load_policy``), besides its model and statistics.
+RUN_RECORD_FILES = ("env_kwargs.json", "train_info.json")
+
+
+def select_checkpoint(run: str | os.PathLike[str], out: str | os.PathLike[str],
+                      metric: str = "sperling_lateral") -> dict[str, Any]:
+    """Early stopping by the run's own validation curve: copy to ``out`` (a run folder ``load_policy``
+    reads) the saved policy whose held-out validation ``metric`` (a ``learning_curve.csv`` column,
+    lower is better, mean over the evaluation's episodes) was best among the steps a checkpoint
+    exists for (the final model included). The evaluation seeds of ``monorail evaluate`` are never
+    read: the validation beams are the run's own (seed + EVAL_SEED_OFFSET)."""
+    import pandas as pd
+
+    run, out = Path(run), Path(out)
+    curve = pd.read_csv(run / "learning_curve.csv")
+    if metric not in curve.columns:
+        raise ValueError(f"metric = {metric!r}: not a learning_curve.csv column; columns are {list(curve.columns)}")
+    info = json.loads((run / "train_info.json").read_text())
+    prefix = f"{info['algo']}_{info['env_id']}"
+    per_step = curve.groupby("timesteps")[metric].mean()
+    final = int(per_step.index.max())
+    # checkpoints count SB3 timesteps: for one agent per car, cars x train steps
+    record = json.loads((run / "env_kwargs.json").read_text())
+    default_cars = 1 if info["env_id"].startswith("MonorailSingleCar") else 4
+    n_cars = int(record.get("env_kwargs", {}).get("n_cars", default_cars)) if record.get("per_car") else 1
+    saved = {final: (run / "model.zip", run / "vecnormalize.pkl")}
+    for path in (run / "checkpoints").glob(f"{prefix}_*_steps.zip"):
+        m = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.zip", path.name)
+        steps = int(m[1]) // n_cars if m else None
+        if steps in per_step.index:
+            saved[steps] = (path, path.with_name(f"{prefix}_vecnormalize_{m[1]}_steps.pkl"))
+    best = min(saved, key=lambda k: (per_step[k], -k))
+    model, norm = saved[best]
+    staged = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent if out.parent.exists() else None))
+    try:
+        shutil.copy(model, staged / "model.zip")
+        if norm.is_file():
+            shutil.copy(norm, staged / "vecnormalize.pkl")
+        for name in RUN_RECORD_FILES:
+            shutil.copy(run / name, staged / name)
+        curve.to_csv(staged / "learning_curve.csv", index=False)
+        chosen = {"run": str(run), "metric": metric, "steps": int(best), "value": float(per_step[best]),
+                  "final_steps": final, "final_value": float(per_step[final]),
+                  "candidates": {int(k): float(per_step[k]) for k in sorted(saved)}}
+        (staged / "selected_checkpoint.json").write_text(json.dumps(chosen, indent=2))
+        out.mkdir(parents=True, exist_ok=True)
+        for path in staged.iterdir():
+            os.replace(path, out / path.name)
+    finally:
+        shutil.rmtree(staged, ignore_errors=True)
+    return chosen
+
+
 def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = "MonorailTrain-v1",
                        env_kwargs: dict[str, Any] | None = None) -> dict[str, float]:
     """A fixed controller (``agents.fixed``: passive, a classical law, the LQR oracle) on the held-out

@@ -1,0 +1,52 @@
+"""Early stopping by the validation curve: the best saved step is copied, with its own statistics."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from monorail_env.agents.train import select_checkpoint
+
+
+def _run(tmp_path, per_car: bool):
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    prefix = "ppo_MonorailTrain-v1"
+    cars = 4 if per_car else 1
+    rows = []
+    for steps, lateral in ((0, 2.6), (50_000, 2.45), (100_000, 2.40), (150_000, 2.43)):
+        rows += [{"timesteps": steps, "episode": e, "sperling_lateral": lateral + 0.01 * e} for e in range(3)]
+        if 0 < steps < 150_000:
+            (run / "checkpoints" / f"{prefix}_{steps * cars}_steps.zip").write_text(f"model {steps}")
+            (run / "checkpoints" / f"{prefix}_vecnormalize_{steps * cars}_steps.pkl").write_text(f"norm {steps}")
+    pd.DataFrame(rows).to_csv(run / "learning_curve.csv", index=False)
+    (run / "model.zip").write_text("model final")
+    (run / "vecnormalize.pkl").write_text("norm final")
+    (run / "train_info.json").write_text(json.dumps({"algo": "ppo", "env_id": "MonorailTrain-v1"}))
+    (run / "env_kwargs.json").write_text(json.dumps({"env_id": "MonorailTrain-v1", "env_kwargs": {},
+                                                     "per_car": per_car}))
+    return run
+
+
+@pytest.mark.parametrize("per_car", [True, False])
+def test_the_best_validation_step_is_copied_with_its_statistics(tmp_path, per_car):
+    run = _run(tmp_path, per_car)
+    chosen = select_checkpoint(run, tmp_path / "out")
+    assert chosen["steps"] == 100_000 and chosen["final_steps"] == 150_000
+    assert (tmp_path / "out" / "model.zip").read_text() == "model 100000"
+    assert (tmp_path / "out" / "vecnormalize.pkl").read_text() == "norm 100000"
+    assert set(chosen["candidates"]) == {50_000, 100_000, 150_000}
+    assert json.loads((tmp_path / "out" / "selected_checkpoint.json").read_text())["steps"] == 100_000
+
+
+def test_the_final_model_wins_when_it_is_best_and_a_bad_metric_is_refused(tmp_path):
+    run = _run(tmp_path, True)
+    curve = pd.read_csv(run / "learning_curve.csv")
+    curve.loc[curve.timesteps == 150_000, "sperling_lateral"] = 2.30
+    curve.to_csv(run / "learning_curve.csv", index=False)
+    assert select_checkpoint(run, tmp_path / "out")["steps"] == 150_000
+    assert (tmp_path / "out" / "model.zip").read_text() == "model final"
+    with pytest.raises(ValueError, match="metric"):
+        select_checkpoint(run, tmp_path / "x", metric="comfort")
