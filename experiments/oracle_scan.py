@@ -29,17 +29,9 @@ SEEDS = (1000, 1001, 1002)
 KW = {"comfort_baseline": "none", "track_class": "B", "episode_duration": 20.0, "max_episode_steps": -1}
 
 
-def ride(policy_env: gym.Env, policy, seed: int) -> tuple[float, float, float]:
-    obs, _ = policy_env.reset(seed=seed)
-    if policy is not None:
-        policy.reset()
-    zero = np.zeros(policy_env.action_space.shape, np.float32)
-    while True:
-        obs, _, terminated, truncated, info = policy_env.step(zero if policy is None else policy.predict(obs)[0])
-        if terminated or truncated:
-            s = info["episode_summary"]
-            return (float(np.mean(s["sperling_lateral"])), float(np.mean(s["sperling_vertical"])),
-                    float(max(s["d2_max"])))
+def ride(env: gym.Env, policy, seed: int) -> tuple[float, float, float]:
+    s = fixed.ride_episode(env, policy, seed)["episode_summary"]
+    return float(np.mean(s["sperling_lateral"])), float(np.mean(s["sperling_vertical"])), float(max(s["d2_max"]))
 
 
 def main(argv: list[str] | None = None) -> int:

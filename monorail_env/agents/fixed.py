@@ -61,3 +61,18 @@ def make_policy(controller: str, env: Any, gains: dict[str, dict[str, float]] | 
     name, _, option = controller.partition("@")
     env_kwargs_for(controller)  # the same error for an unknown name
     return ClassicalPolicy(env, name, gains=gains, velocities="true" if option == "true" else "estimated")
+
+
+def ride_episode(env: Any, policy: Any, seed: int | None = None) -> dict[str, Any]:
+    """One episode of ``policy`` (None: action 0) on ``env`` from ``reset(seed=seed)``; the last
+    step's ``info`` (its ``episode_summary`` has the Sperling and D1/D2 figures per car)."""
+    import numpy as np
+
+    obs, _ = env.reset(seed=seed)
+    if policy is not None and hasattr(policy, "reset"):
+        policy.reset()
+    zero = np.zeros(env.action_space.shape, np.float32)
+    while True:
+        obs, _, terminated, truncated, info = env.step(zero if policy is None else policy.predict(obs)[0])
+        if terminated or truncated:
+            return info

@@ -320,15 +320,7 @@ def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = 
     law = fixed.make_policy(controller, env)
     lat, vert, d2 = [], [], []
     for e in range(episodes):
-        obs, _ = env.reset(seed=seed + EVAL_SEED_OFFSET if e == 0 else None)
-        if law is not None:
-            law.reset()
-        while True:
-            action = np.zeros(env.action_space.shape, np.float32) if law is None else law.predict(obs)[0]
-            obs, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        sm = info["episode_summary"]
+        sm = fixed.ride_episode(env, law, seed + EVAL_SEED_OFFSET if e == 0 else None)["episode_summary"]
         lat.append(np.mean(sm["sperling_lateral"]))
         vert.append(np.mean(sm["sperling_vertical"]))
         d2.append(np.max(sm["d2_max"]))

@@ -155,8 +155,12 @@ class ThreadedVectorEnv(SyncVectorEnv):
                 obs, info = env.reset()
             return obs, reward, terminated, truncated, info, final
 
+        return self._gather(self._map(one))
+
+    def _gather(self, results: list[tuple]) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """The batch from each env's (obs, reward, terminated, truncated, info, final or None), in env order."""
         infos: dict[str, Any] = {}
-        for i, (obs, reward, terminated, truncated, info, final) in enumerate(self._map(one)):
+        for i, (obs, reward, terminated, truncated, info, final) in enumerate(results):
             self._env_obs[i] = obs
             self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
             if final is not None:
@@ -173,7 +177,7 @@ class ThreadedVectorEnv(SyncVectorEnv):
             i = int(np.argmax(self._autoreset_envs))
             raise RuntimeError(f"env {i} ended and autoreset is disabled: reset it (reset_mask) before stepping")
         resetting = [mode == AutoresetMode.NEXT_STEP and bool(r) for r in self._autoreset_envs]
-        infos: dict[str, Any] = {}
+        results = []
         for i, out in enumerate(self._stepper.step(acts, reset=resetting)):
             final = None
             if resetting[i]:
@@ -183,15 +187,8 @@ class ThreadedVectorEnv(SyncVectorEnv):
                 if mode == AutoresetMode.SAME_STEP and (terminated or truncated):
                     final = {"final_obs": obs, "final_info": info}
                     obs, info = self.envs[i].reset()
-            self._env_obs[i] = obs
-            self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
-            if final is not None:
-                infos = self._add_info(infos, final, i)
-            infos = self._add_info(infos, info, i)
-        self._observations = concatenate(self.single_observation_space, self._env_obs, self._observations)
-        self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
-        return (deepcopy(self._observations) if self.copy else self._observations, np.copy(self._rewards),
-                np.copy(self._terminations), np.copy(self._truncations), infos)
+            results.append((obs, reward, terminated, truncated, info, final))
+        return self._gather(results)
 
     def close_extras(self, **kwargs: Any) -> None:
         self._stepper.close()

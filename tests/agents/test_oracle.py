@@ -88,14 +88,7 @@ def test_heavy_action_weight_gives_passive(single_car):
 
 
 def _ride(env, policy, seed):
-    obs, _ = env.reset(seed=seed)
-    if policy is not None:
-        policy.reset()
-    zero = np.zeros(env.action_space.shape, np.float32)
-    while True:
-        obs, _, terminated, truncated, info = env.step(zero if policy is None else policy.predict(obs)[0])
-        if terminated or truncated:
-            return info["episode_summary"]
+    return fixed.ride_episode(env, policy, seed)["episode_summary"]
 
 
 def test_oracle_rides_better_than_passive_on_an_unseen_beam():
