@@ -15,7 +15,6 @@ the normalised force command ``F / force_scale_N`` (``action_mode="force"``).
 
 from __future__ import annotations
 
-import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -35,15 +34,8 @@ REQUIRED_ENV_KWARGS = {"action_mode": "force", "observe_damper_state": True, "ob
 ROLL_RATE_TAU_S = 2.0
 _DAMPER = re.compile(r"^car(\d+)_(front|rear)_bogie_(lateral_damper|vertical_damper_l|vertical_damper_r)$")
 POINT_OF_BOGIE = {"front": 0, "rear": 2}  # floor point index above each bogie
-_SAME = {"passive": ("c",), "skyhook_on_off": ("c_min", "c_max"), "skyhook": ("c_sky", "c_min"),
-         "groundhook": ("c_gnd", "c_min"), "hybrid": ("gain", "alpha", "c_min"), "add": ("c_min", "c_max"),
-         "sh_add": ("c_min", "c_max", "crossover_hz")}
-#: The gains each law reads, per damper group.
-REQUIRED_GAINS: dict[str, dict[str, tuple[str, ...]]] = {
-    **{law: {"lateral": keys, "vertical": keys} for law, keys in _SAME.items()},
-    "modal_skyhook": {"lateral": ("c_sway", "c_yaw", "sway_point_below_floor_m", "c_min"),
-                      "vertical": ("c_bounce", "c_pitch", "c_roll", "c_min")},
-}
+#: The gains each law reads, per damper group (the registry's, laws.REGISTRY).
+REQUIRED_GAINS: dict[str, dict[str, tuple[str, ...]]] = {name: dict(law.gains) for name, law in laws.REGISTRY.items()}
 
 
 def body_point_velocity(data: Any, body: int, dof: int, offsets: np.ndarray) -> np.ndarray:
@@ -209,30 +201,15 @@ class ClassicalPolicy:
         v_body, v_rel, a_body, floor_vel, roll = self._signals(obs)
         out = np.empty_like(v_rel)
         shares = self._modal_skyhook_shares(floor_vel, roll) if self.law == "modal_skyhook" else None
+        law = laws.REGISTRY[self.law]
         for group in ("lateral", "vertical"):
             mask = self._lateral if group == "lateral" else ~self._lateral
             if not mask.any():
                 continue
-            g = self.gains[group]
-            vb, vr, ab = v_body[mask], v_rel[mask], a_body[mask]
-            vw = vb - vr
-            if self.law == "passive":
-                f = laws.passive(vr, g["c"])
-            elif self.law == "skyhook_on_off":
-                f = laws.skyhook_on_off(vb, vr, g["c_min"], g["c_max"])
-            elif self.law == "skyhook":
-                f = laws.skyhook_continuous(vb, vr, g["c_sky"], g["c_min"])
-            elif self.law == "groundhook":
-                f = laws.groundhook(vw, vr, g["c_gnd"], g["c_min"])
-            elif self.law == "hybrid":
-                f = laws.hybrid(vb, vw, vr, g["gain"], g["alpha"], g["c_min"])
-            elif self.law == "modal_skyhook":
-                f = laws.modal_skyhook(shares[mask], vr, g["c_min"])
-            elif self.law == "add":
-                f = laws.add(ab, vr, g["c_min"], g["c_max"])
-            else:
-                f = laws.sh_add(ab, vb, vr, 2 * math.pi * g["crossover_hz"], g["c_min"], g["c_max"])
-            out[mask] = f
+            vb, vr = v_body[mask], v_rel[mask]
+            signals = laws.Signals(v_body=vb, v_wheel=vb - vr, v_rel=vr, a_body=a_body[mask],
+                                   modal_share=None if shares is None else shares[mask])
+            out[mask] = law.force(signals, self.gains[group])
         return out
 
     def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None,

@@ -10,6 +10,10 @@ All functions are vectorised over dampers (numpy arrays of the same shape).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -85,4 +89,47 @@ def modal_skyhook(f_sky: ArrayLike, v_rel: ArrayLike, c_min: float) -> Array:
     return np.where(f * vr < 0.0, f, -c_min * vr)
 
 
-LAWS = ("passive", "skyhook_on_off", "skyhook", "groundhook", "hybrid", "add", "sh_add", "modal_skyhook")
+@dataclass(frozen=True)
+class Signals:
+    """What a law reads for a group of dampers (arrays of one shape): the body's and the bogie's
+    absolute velocities along each damper's axis, its extension rate, the body's acceleration there,
+    and, for the modal skyhook, each damper's share of the modal skyhook forces."""
+
+    v_body: Array
+    v_wheel: Array
+    v_rel: Array
+    a_body: Array
+    modal_share: Array | None = None
+
+
+@dataclass(frozen=True)
+class Law:
+    """A law in the registry: the gains it reads per damper group and its desired force."""
+
+    gains: Mapping[str, tuple[str, ...]]
+    force: Callable[[Signals, Mapping[str, float]], Array]
+
+
+def _both(*keys: str) -> dict[str, tuple[str, ...]]:
+    return {"lateral": keys, "vertical": keys}
+
+
+#: Every law: one place to add one (its function above, its gains here, their values in
+#: agents/controllers.yaml). ``ClassicalPolicy`` and ``monorail evaluate`` / ``tune`` read it.
+REGISTRY: dict[str, Law] = {
+    "passive": Law(_both("c"), lambda s, g: passive(s.v_rel, g["c"])),
+    "skyhook_on_off": Law(_both("c_min", "c_max"),
+                          lambda s, g: skyhook_on_off(s.v_body, s.v_rel, g["c_min"], g["c_max"])),
+    "skyhook": Law(_both("c_sky", "c_min"), lambda s, g: skyhook_continuous(s.v_body, s.v_rel, g["c_sky"], g["c_min"])),
+    "groundhook": Law(_both("c_gnd", "c_min"), lambda s, g: groundhook(s.v_wheel, s.v_rel, g["c_gnd"], g["c_min"])),
+    "hybrid": Law(_both("gain", "alpha", "c_min"),
+                  lambda s, g: hybrid(s.v_body, s.v_wheel, s.v_rel, g["gain"], g["alpha"], g["c_min"])),
+    "add": Law(_both("c_min", "c_max"), lambda s, g: add(s.a_body, s.v_rel, g["c_min"], g["c_max"])),
+    "sh_add": Law(_both("c_min", "c_max", "crossover_hz"),
+                  lambda s, g: sh_add(s.a_body, s.v_body, s.v_rel, 2 * math.pi * g["crossover_hz"], g["c_min"],
+                                      g["c_max"])),
+    "modal_skyhook": Law({"lateral": ("c_sway", "c_yaw", "sway_point_below_floor_m", "c_min"),
+                          "vertical": ("c_bounce", "c_pitch", "c_roll", "c_min")},
+                         lambda s, g: modal_skyhook(s.modal_share, s.v_rel, g["c_min"])),
+}
+LAWS = tuple(REGISTRY)
