@@ -689,7 +689,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._step_count = 0
         self._diverged = False
         self._ended: str | None = None  # why the episode ended, until the next reset()
-        self._pending: tuple | None = None  # between _step_begin and _step_end: (action, mode, command, error)
+        self._pending: tuple | None = None  # between _step_begin and _step_end: (mode, command, error)
         self._ms_sum = np.zeros((n_cars, len(POINTS), 2))
         self._ms_steps = 0
         self._d1_max = np.zeros(n_cars)
@@ -784,7 +784,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             command = damping_ratio(a)
             sim.damper_command[self._ctrl_idx] = command
         self._step_count += 1
-        self._pending = (a, mode, command, None)
+        self._pending = (mode, command, None)
 
     def _step_physics(self) -> None:
         """Advance the train (and its passive twin) by ``frame_skip`` physics steps."""
@@ -793,12 +793,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             if self._twin is not None:
                 self._twin.step(self.frame_skip)
         except SimulationDiverged as exc:
-            self._pending = (*self._pending[:3], exc)
+            self._pending = (*self._pending[:2], exc)
 
     def _step_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Read the sensors, the reward terms and the episode's end."""
         sim = self._sim
-        _, mode, command, error = self._pending
+        mode, command, error = self._pending
         self._pending = None
         info: dict[str, Any] = {}
         steps_left = self._max_steps - self._step_count

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from copy import deepcopy
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from .vector import default_threads
+from .vector import TrainStepper
 
 
 class ThreadedVecEnv(DummyVecEnv):
@@ -20,10 +19,7 @@ class ThreadedVecEnv(DummyVecEnv):
 
     def __init__(self, env_fns: list[Callable[[], gym.Env]], num_threads: int | None = None):
         super().__init__(env_fns)
-        threads = default_threads(self.num_envs) if num_threads is None else int(num_threads)
-        if threads < 1:
-            raise ValueError(f"num_threads = {num_threads!r}: must be >= 1")
-        self._pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="monorail-vecenv")
+        self._stepper = TrainStepper(self.envs, num_threads)  # its thread pool and thread count
 
     def step_wait(self):
         def one(i: int):
@@ -37,7 +33,7 @@ class ThreadedVecEnv(DummyVecEnv):
                 obs, reset_info = env.reset()
             return obs, reward, done, info, reset_info
 
-        for i, (obs, reward, done, info, reset_info) in enumerate(self._pool.map(one, range(self.num_envs))):
+        for i, (obs, reward, done, info, reset_info) in enumerate(self._stepper.map(one)):
             self.buf_rews[i], self.buf_dones[i], self.buf_infos[i] = reward, done, info
             if reset_info is not None:
                 self.reset_infos[i] = reset_info
@@ -45,5 +41,5 @@ class ThreadedVecEnv(DummyVecEnv):
         return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), deepcopy(self.buf_infos)
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True)
+        self._stepper.close()
         super().close()
