@@ -17,6 +17,7 @@ import argparse
 import contextlib
 import json
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -149,31 +150,71 @@ def bench_env(env_id: str, steps: int = DEFAULT_STEPS, seed: int = 0) -> dict[st
     return bench_envs([env_id], steps, seed, rounds=1)[0]
 
 
-def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: int = 0) -> dict[str, Any]:
+def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int) -> tuple[float, float]:
+    """Seconds for one simulator's ``physics_steps`` alone, and for every simulator's at once on
+    ``stepper``'s threads: one ``mj_step`` call each, no Python between the steps (their ratio is
+    what these cores give this physics, the most a vector env could)."""
+    for sim in simulators:
+        sim.reset(seed=0)
+    t0 = time.perf_counter()
+    simulators[0].step(physics_steps)
+    alone = time.perf_counter() - t0
+    for sim in simulators:
+        sim.reset(seed=0)
+    t0 = time.perf_counter()
+    stepper.map(lambda i: simulators[i].step(physics_steps))
+    return alone, time.perf_counter() - t0
+
+
+def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: int = 0,
+                 rounds: int = DEFAULT_ROUNDS) -> dict[str, Any]:
     """Env steps/s (summed over the trains) of ``num_envs`` trains in the threaded vector env, and of a
     one-env vector of the same id (the same overheads), each train ``steps`` steps with its autoresets
-    (the settling of a new episode included, as in training), measured in turn."""
+    (the settling of a new episode included, as in training); and the same trains' bare physics
+    alone and on the threads (``_physics_ceiling``): the machine's own ceiling in this run. The
+    three take turns over ``rounds`` rounds, and each ratio is the median of the rounds' ratios
+    (a shared VM's speed, and what its cores give in parallel, drift within a minute)."""
+    from ..physics.simulator import TrainSimulator
     from .vector import make_threaded_vector_env
 
     if num_envs < 1:
         raise ValueError(f"num_envs = {num_envs!r}: must be >= 1")
+    if rounds < 1 or rounds > steps:
+        raise ValueError(f"rounds = {rounds!r}: must be in 1..steps ({steps})")
     name = env_id.split(":")[-1]
     kwargs = __import__("monorail_env.envs", fromlist=["ENV_SPECS"]).ENV_SPECS[name]
-    rates = {}
-    for n in (1, num_envs):
-        venv = make_threaded_vector_env(num_envs=n, **kwargs)
+    venvs = {n: make_threaded_vector_env(num_envs=n, **kwargs) for n in (1, num_envs)}
+    for venv in venvs.values():
         venv.action_space.seed(seed)
         venv.reset(seed=seed)
         for _ in range(WARMUP_STEPS):
             venv.step(venv.action_space.sample())
-        t0 = time.perf_counter()
-        for _ in range(steps):  # every train the same steps, so the same autoresets, in both
-            venv.step(venv.action_space.sample())
-        rates[n] = n * steps / (time.perf_counter() - t0)
-        threads = venv.num_threads
+    many = venvs[num_envs]
+    first: Any = many.envs[0].unwrapped  # a MonorailTrainEnv
+    simulators = [TrainSimulator(first._sim.scenario, first._sim.vehicle) for _ in range(num_envs)]
+    elapsed: dict[int, float] = dict.fromkeys(venvs, 0.0)
+    ratios, ceilings = [], []
+    for r in range(rounds):
+        block = steps // rounds + (1 if r < steps % rounds else 0)
+        took = {}
+        for n, venv in venvs.items():
+            actions = [venv.action_space.sample() for _ in range(block)]  # drawn untimed, as bench_envs does
+            t0 = time.perf_counter()
+            for action in actions:  # every train the same steps, so the same autoresets, in both
+                venv.step(action)
+            took[n] = time.perf_counter() - t0
+            elapsed[n] += took[n]
+        ratios.append(num_envs * took[1] / took[num_envs])
+        alone, together = _physics_ceiling(simulators, many._stepper, block * first.frame_skip)
+        ceilings.append(num_envs * alone / together)
+    threads = many.num_threads
+    for venv in venvs.values():
         venv.close()
-    return {"id": name, "num_envs": num_envs, "threads": threads, "env_steps_per_s": rates[num_envs],
-            "one_env_steps_per_s": rates[1], "speedup": rates[num_envs] / rates[1]}
+    speedup, ceiling = statistics.median(ratios), statistics.median(ceilings)
+    return {"id": name, "num_envs": num_envs, "threads": threads, "rounds": rounds,
+            "env_steps_per_s": num_envs * steps / elapsed[num_envs], "one_env_steps_per_s": steps / elapsed[1],
+            "speedup": speedup, "speedup_rounds": ratios, "physics_ceiling": ceiling,
+            "physics_ceiling_rounds": ceilings, "fraction_of_ceiling": speedup / ceiling}
 
 
 def _hardware() -> dict[str, Any]:
@@ -206,7 +247,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import monorail_env  # noqa: F401 - registers the ids
 
     results = bench_envs(args.ids, args.steps, args.seed, args.rounds)
-    vector = ([bench_vector(i, args.vector, args.steps, args.seed) for i in args.vector_ids]
+    vector = ([bench_vector(i, args.vector, args.steps, args.seed, args.rounds) for i in args.vector_ids]
               if args.vector is not None else [])
     if args.json:
         print(json.dumps({"hardware": _hardware(), "results": results, "vector": vector}, indent=2))
@@ -227,7 +268,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"{r['id']}: {r['env_steps_per_s'] / ref['env_steps_per_s']:.2f} x {REFERENCE_ID}")
     for v in vector:
         print(f"{v['id']}, threaded vector env, {v['num_envs']} trains on {v['threads']} threads: "
-              f"{v['env_steps_per_s']:.0f} env steps/s = {v['speedup']:.2f} x one env ({v['one_env_steps_per_s']:.0f})")
+              f"{v['env_steps_per_s']:.0f} env steps/s = {v['speedup']:.2f} x one env "
+              f"({v['one_env_steps_per_s']:.0f}); "
+              f"the same trains' bare physics on the threads: {v['physics_ceiling']:.2f} x alone (this machine's "
+              f"ceiling in this run), so {100 * v['fraction_of_ceiling']:.0f} % of it")
     return 0
 
 

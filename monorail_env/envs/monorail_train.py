@@ -33,11 +33,12 @@ from ..metrics.sperling import (
     sperling_from_weighted_rms,
 )
 from ..physics.assembly import TYRE_SPIN_FORMULATIONS
+from ..physics.readout import all_finite
 from ..physics.simulator import START_MARGIN_M, SimulationDiverged, TrainSimulator
 from ..sensors.accelerometers import ANGULAR, POINTS
 from .rendering import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, TrainRenderer
 from .settings import RESET_OPTIONS, EnvSettings
-from .step_statistics import bogie_safety
+from .step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action, fill_observation
 
 #: Largest physics step the env accepts (s): the scenario schema's limit (the four-car model
 #: diverges at 1.5 ms, measured; 1.25 ms is the largest step the fast variant uses).
@@ -124,6 +125,10 @@ def d2_excess(d2: Any, d2_twin: Any, power: float) -> Any:
     p-norms of the two D2 histories, which tend to their maxima as p grows: the D2 maximum, the
     statistic a safety floor is judged on, with the peaks of every step counted rather than only the
     largest (slope 1 at the 0.8 limit, (D2 / 0.8)^(p - 1) below it). Scalars or arrays."""
+    if type(d2) is float and type(d2_twin) is float:  # the env's per-step call: the same IEEE operations
+        if power == 1.0:
+            return max(0.0, d2 - d2_twin)
+        return OVERTURNING_LIMIT / power * ((d2 / OVERTURNING_LIMIT) ** power - (d2_twin / OVERTURNING_LIMIT) ** power)
     if power == 1.0:
         return np.maximum(0.0, np.subtract(d2, d2_twin))
     scale = OVERTURNING_LIMIT / power
@@ -618,6 +623,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             start = len(self.observation_names)
             self.observation_names += labels
             self.observation_structure[name] = slice(start, len(self.observation_names))
+        self._obs_starts = np.array([self.observation_structure[b].start if b in self.observation_structure else -1
+                                     for b in OBSERVATION_BLOCKS], dtype=np.int64)
+        unplaced = sorted(set(self.observation_structure) - set(OBSERVATION_BLOCKS))
+        if unplaced:
+            raise RuntimeError(f"observation blocks {unplaced} have no place in step_statistics.OBSERVATION_BLOCKS")
         n_obs = len(self.observation_names)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
@@ -730,11 +740,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return obs, info
 
     def _validate_action(self, action: Any) -> np.ndarray:
-        # the usual call (a float array of the right shape, all finite) costs one clip and one sum;
-        # anything else takes the checks below, which name what is wrong
-        if (type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == self._action.shape
-                and math.isfinite(float(np.add.reduce(action, dtype=np.float64)))):
-            np.clip(action, -1.0, 1.0, out=self._action)
+        # the usual call (a float array of the right shape, all finite) is one compiled check and
+        # clip; anything else takes the checks below, which name what is wrong
+        if (type(action) is np.ndarray and action.dtype.char in "df" and action.shape == self._action.shape
+                and clip_finite_action(action, self._action)):
             return self._action
         n = len(self._ctrl_idx)
         try:
@@ -810,8 +819,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             if self._twin is not None:
                 ms_base = self._twin.take_weighted_acceleration_ms()
             obs = self._observe()
-            # a sum is non-finite if any element is (finite readings do not overflow float64)
-            if not (math.isfinite(float(ms.sum())) and math.isfinite(float(np.add.reduce(obs, dtype=np.float64)))):
+            if not all_finite(ms.reshape(-1), obs):
                 raise SimulationDiverged(f"a sensor reading became non-finite at t = {sim.time_s:.4f} s")
         except SimulationDiverged as exc:
             return self._diverged_step(str(exc), steps_left)
@@ -915,32 +923,17 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         sim = self._require_sim()
         lin, ang = sim.measure_accelerations()
         obs = self._obs
-        s = self.observation_structure
-        # lin columns are [longitudinal, lateral, vertical]: take vertical then lateral
-        obs[s["floor_acceleration"]] = lin[:, :, 2:0:-1].ravel()
-        obs[s["angular_acceleration"]] = ang.ravel()
+        # every block in one compiled call (the names and order: observation_structure)
+        fill_observation(obs, self._obs_starts, lin, ang, sim.damper_velocity_mps, sim.damper_stroke_m,
+                         self._ctrl_idx, self._action, sim.weighted_acc_accum, sim.data.qvel, sim.car_body_dofs,
+                         sim.tyre_radial_force_N, self._stab_l, self._stab_r)
+        if self.observe_speed:  # numpy's mean: its pairwise sum's order of additions
+            obs[self.observation_structure["speed"]] = sim.car_speed_mps.mean()
         n_acc = self._n_acc
         if self._noisy:
             obs[:n_acc] += self._bias + self._noise_std * self.np_random.standard_normal(n_acc)
         elif self._bias_std_pair != (0.0, 0.0):
             obs[:n_acc] += self._bias
-        if self.observe_damper_state:
-            obs[s["damper_velocity"]] = sim.damper_velocity_mps[self._ctrl_idx]
-            obs[s["damper_stroke"]] = sim.damper_stroke_m[self._ctrl_idx]
-        if self.observe_previous_action:
-            obs[s["previous_action"]] = self._action
-        if self.observe_speed:
-            obs[s["speed"]] = sim.car_speed_mps.mean()
-        if self.observe_velocity_estimate:
-            obs[s["floor_velocity_estimate"]] = sim.floor_velocity_estimate().ravel()
-        if self.observe_angular_velocity:
-            obs[s["angular_velocity"]] = sim.car_body_angular_velocity().ravel()
-        if self.observe_stabilizing_imbalance:
-            radial = sim.tyre_radial_force_N
-            left, right = np.maximum(radial[self._stab_l], 0.0), np.maximum(radial[self._stab_r], 0.0)
-            total = left + right
-            obs[s["stabilizing_imbalance"]] = np.divide(left - right, total, out=np.zeros_like(total),
-                                                        where=total > 0.0)
         return obs.copy()
 
     def _episode_summary(self) -> dict[str, list[float]]:

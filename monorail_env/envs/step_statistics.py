@@ -1,8 +1,9 @@
-"""The per-env-step safety statistics in compiled code: every bogie's overturning coefficients D1
-(running tyres) and D2 (stabilizing tyres) from the tyres' radial forces, each car's larger bogie
-value and the episode maxima, in one call instead of a dozen small numpy operations (measured on
-the four-car train: 15-20 us of numpy against about 2 us here, per env step). Same convention as
-``metrics.overturning_coefficient``; the env's tests hold the two equal."""
+"""The per-env-step statistics in compiled code, each one call instead of a dozen small numpy
+operations: the action's check and clip, and the safety statistics (every bogie's overturning
+coefficients D1, running tyres, and D2, stabilizing tyres, from the tyres' radial forces, each
+car's larger bogie value and the episode maxima; 15-20 us of numpy against about 2 us here per
+env step on the four-car train). Same convention as ``metrics.overturning_coefficient``; the
+env's tests hold the two equal."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numba as nb
 import numpy as np
 
 from ..physics.compile_cache import configure as _configure_cache
+from ..physics.kernel import ACC_VELOCITY, F_SPERLING_LATERAL, F_SPERLING_VERTICAL, N_FILTERS
 
 _configure_cache()
 
@@ -43,3 +45,93 @@ def bogie_safety(radial: np.ndarray, run_l: np.ndarray, run_r: np.ndarray, stab_
         d1_max[c] = max(d1_max[c], d1[c])
         d2_max[c] = max(d2_max[c], d2[c])
     return worst
+
+
+@nb.njit(cache=True)
+def clip_finite_action(action: np.ndarray, out: np.ndarray) -> bool:
+    """``out[:] = clip(action, -1, 1)`` if every element is finite (what ``np.clip`` gives for
+    finite values); False, ``out`` untouched, where one is not (the caller then takes its checks,
+    which name the element). One call instead of a sum and ``np.clip`` (9 us of numpy
+    per env step on the reference VM, most of it ``np.clip``'s Python wrapper)."""
+    for x in action:
+        if not np.isfinite(x):
+            return False
+    for i in range(action.shape[0]):
+        out[i] = min(max(action[i], -1.0), 1.0)
+    return True
+
+
+#: ``fill_observation``'s ``starts``: where each observation block begins in the vector (-1: absent),
+#: in this order (the env's ``observation_structure`` names the same blocks).
+OBSERVATION_BLOCKS = ("floor_acceleration", "angular_acceleration", "damper_velocity", "damper_stroke",
+                      "previous_action", "speed", "floor_velocity_estimate", "angular_velocity",
+                      "stabilizing_imbalance")
+
+
+@nb.njit(cache=True)
+def _put_accelerations(obs: np.ndarray, floor_start: int, angular_start: int, lin: np.ndarray, ang: np.ndarray) -> None:
+    o = floor_start
+    for c in range(lin.shape[0]):
+        for p in range(lin.shape[1]):
+            obs[o] = lin[c, p, 2]
+            obs[o + 1] = lin[c, p, 1]
+            o += 2
+    for c in range(ang.shape[0]):
+        for k in range(3):
+            obs[angular_start + 3 * c + k] = ang[c, k]
+
+
+@nb.njit(cache=True)
+def _put_rows(obs: np.ndarray, start: int, values: np.ndarray, rows: np.ndarray) -> None:
+    for i in range(rows.shape[0]):
+        obs[start + i] = values[rows[i]]
+
+
+@nb.njit(cache=True)
+def _put_velocity_estimate(obs: np.ndarray, start: int, acc_accum: np.ndarray, n_points: int) -> None:
+    """The Sperling (vertical, lateral) pair of each point: channel = point * N_FILTERS + filter."""
+    o = start
+    for row in range(n_points):
+        obs[o] = acc_accum[row * N_FILTERS + F_SPERLING_VERTICAL, ACC_VELOCITY]
+        obs[o + 1] = acc_accum[row * N_FILTERS + F_SPERLING_LATERAL, ACC_VELOCITY]
+        o += 2
+
+
+@nb.njit(cache=True)
+def _put_imbalance(obs: np.ndarray, start: int, radial: np.ndarray, stab_l: np.ndarray, stab_r: np.ndarray) -> None:
+    for b in range(stab_l.shape[0]):
+        left = max(radial[stab_l[b]], 0.0)
+        right = max(radial[stab_r[b]], 0.0)
+        total = left + right
+        obs[start + b] = (left - right) / total if total > 0.0 else 0.0
+
+
+@nb.njit(cache=True)
+def fill_observation(obs: np.ndarray, starts: np.ndarray, lin: np.ndarray, ang: np.ndarray,
+                     damper_velocity: np.ndarray, damper_stroke: np.ndarray, ctrl_idx: np.ndarray,
+                     action: np.ndarray, acc_accum: np.ndarray,
+                     qvel: np.ndarray, car_dof: np.ndarray, radial: np.ndarray, stab_l: np.ndarray,
+                     stab_r: np.ndarray) -> None:
+    """Write every observation block into ``obs`` (float32) in one call: floor accelerations
+    ``lin`` (cars, points, [long, lat, vert]) as vertical then lateral, the angular ones ``ang``,
+    and where ``starts`` has them the controlled dampers' velocity and stroke (rows ``ctrl_idx``),
+    the previous action, the leaky-integrated floor velocities (``acc_accum``, the
+    kernel's accumulators), the car bodies' rates (``qvel`` at ``car_dof`` + 3..5) and each
+    bogie's stabilizing-tyre imbalance. The same values, and the same float64 arithmetic before
+    the cast, as the numpy expressions it replaces (``tests/envs/test_step_statistics.py``). The
+    mean speed (block "speed") is left to the caller: numpy's sum adds in its own order."""
+    _put_accelerations(obs, starts[0], starts[1], lin, ang)
+    if starts[2] >= 0:
+        _put_rows(obs, starts[2], damper_velocity, ctrl_idx)
+    if starts[3] >= 0:
+        _put_rows(obs, starts[3], damper_stroke, ctrl_idx)
+    if starts[4] >= 0:
+        obs[starts[4]:starts[4] + action.shape[0]] = action
+    if starts[6] >= 0:
+        _put_velocity_estimate(obs, starts[6], acc_accum, lin.shape[0] * lin.shape[1])
+    if starts[7] >= 0:
+        for c in range(car_dof.shape[0]):
+            for k in range(3):
+                obs[starts[7] + 3 * c + k] = qvel[car_dof[c] + 3 + k]
+    if starts[8] >= 0:
+        _put_imbalance(obs, starts[8], radial, stab_l, stab_r)

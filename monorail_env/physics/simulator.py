@@ -27,6 +27,7 @@ from ..vehicle.layout import GRAVITY_MPS2, GUIDE, RUNNING, STABILIZING, build_la
 from . import callback
 from . import kernel as K
 from .assembly import SPIN_SIGN_EPS_RADPS, build_mjcf, build_tables
+from .readout import all_finite, take_mean_squares
 
 #: Clear beam behind the tail car at the start, and ahead of the head car at the end (m).
 # The filter pairs read as slices (take_weighted_acceleration_ms, take_iso2631_ms,
@@ -93,6 +94,7 @@ class TrainSimulator:
             build_mjcf(self.layout, sc.sim_dt_s, beam_length_m=beam, visual=visual, tyre_spin=sc.tyre_spin)
         )
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        self._sim_dt_s = float(self.model.opt.timestep)
         self.data = mujoco.MjData(self.model)
         self.tables = build_tables(self.layout, self.model)
         t = self.tables
@@ -106,6 +108,8 @@ class TrainSimulator:
         #: Each damper's command at rest (reset and settling): 1 for damping-ratio mode, else 0.
         self.damper_rest_command = np.zeros(len(t.damp_names))
         self.outputs = K.empty_outputs(len(t.tyre_names), len(t.bush_names), len(t.damp_names), sc.n_cars)
+        self._spin_rates = self.outputs["tyre_out"][:, K.TO_SPIN_ABS]  # a view: checked after each step
+        self._car_body_dofs = np.ascontiguousarray(t.car_i[:, K.BI_DOF])
         self._floor_points = floor_points(self.layout)
         self.sensor_sos = ride_filter_bank(1.0 / sc.sim_dt_s)
         n_channels = sc.n_cars * K.N_SENSOR_POINTS * K.N_FILTERS
@@ -162,7 +166,9 @@ class TrainSimulator:
 
     @property
     def sim_dt_s(self) -> float:
-        return float(self.model.opt.timestep)
+        """The physics step (s): the model's, read once when it is built (MuJoCo's ``model.opt``
+        makes a new wrapper object on every access, 1-2 us, twice per env step)."""
+        return self._sim_dt_s
 
     @property
     def settle_time_s(self) -> float:
@@ -253,14 +259,10 @@ class TrainSimulator:
 
     def _take_ms(self, vertical_filter: int) -> np.ndarray:
         """Mean squares of the (vertical, lateral) filter pair starting at ``vertical_filter`` (the
-        pairs are neighbours in the kernel's layout, checked at import: a slice, one read, one reset)."""
-        acc = self.weighted_acc_accum.reshape(self.scenario.n_cars, K.N_SENSOR_POINTS, K.N_FILTERS, K.ACC_NCOL)
-        pick = slice(vertical_filter, vertical_filter + 2)
-        part = acc[:, :, pick, :]
-        ms = part[..., K.ACC_SUM] / np.maximum(part[..., K.ACC_COUNT], 1.0)
-        acc[:, :, pick, K.ACC_SUM] = 0.0
-        acc[:, :, pick, K.ACC_COUNT] = 0.0
-        return ms
+        pairs are neighbours in the kernel's layout, checked at import), those accumulators reset;
+        a new array (n_cars, 3 points, 2)."""
+        out = np.empty((self.scenario.n_cars, K.N_SENSOR_POINTS, 2))
+        return take_mean_squares(self.weighted_acc_accum, vertical_filter, out)
 
     def take_weighted_acceleration_ms(self) -> np.ndarray:
         """Mean square (m^2/s^4) of the Sperling B(f)-weighted floor accelerations since the last call.
@@ -287,6 +289,11 @@ class TrainSimulator:
         """
         acc = self.weighted_acc_accum.reshape(self.scenario.n_cars, K.N_SENSOR_POINTS, K.N_FILTERS, K.ACC_NCOL)
         return acc[:, :, K.F_SPERLING_VERTICAL:K.F_SPERLING_LATERAL + 1, K.ACC_VELOCITY].copy()
+
+    @property
+    def car_body_dofs(self) -> np.ndarray:
+        """Each car body's free-joint dof address (its angular velocity is qvel[dof + 3: dof + 6])."""
+        return self._car_body_dofs
 
     def car_body_angular_velocity(self) -> np.ndarray:
         """Car-body angular velocity (rad/s) in the body frame, (n_cars, [roll, pitch, yaw]): what a
@@ -390,7 +397,7 @@ class TrainSimulator:
         """Advance ``n_steps`` physics steps (no Python per step)."""
         mujoco.mj_step(self.model, self.data, nstep=int(n_steps))
         self.time_s += n_steps * self.sim_dt_s
-        if not (np.isfinite(self.data.qvel).all() and np.isfinite(self.outputs["tyre_out"][:, K.TO_SPIN_ABS]).all()):
+        if not all_finite(self.data.qvel, self._spin_rates):
             from .stability import divergence_hint
 
             raise SimulationDiverged(

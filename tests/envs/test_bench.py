@@ -46,3 +46,42 @@ def test_halfcheetah_that_cannot_be_made_names_the_extra(monkeypatch):
     monkeypatch.setattr(bench.gym, "make", missing)
     with pytest.raises(gym.error.DependencyNotInstalled, match=r"monorail-env\[bench\].*--ids"):
         bench._make(bench.REFERENCE_ID)
+
+
+class _SleepingSimulator:
+    """Stands in for a TrainSimulator: each physics step takes 20 us of wall time and no GIL."""
+
+    def __init__(self):
+        self.stepped = 0
+
+    def reset(self, seed=None):
+        pass
+
+    def step(self, n):
+        import time
+
+        time.sleep(n * 2e-5)
+        self.stepped += n
+
+
+def test_physics_ceiling_is_the_threads_speedup_on_work_that_holds_no_gil():
+    from monorail_env.envs import bench
+    from monorail_env.envs.vector import TrainStepper
+
+    sims = [_SleepingSimulator(), _SleepingSimulator()]
+    alone, together = bench._physics_ceiling(sims, TrainStepper(sims, num_threads=2), 5000)
+    assert [s.stepped for s in sims] == [10000, 5000]  # the first alone, then both at once
+    assert 1.7 < 2 * alone / together < 2.2
+    alone, together = bench._physics_ceiling(sims, TrainStepper(sims, num_threads=1), 5000)
+    assert 0.8 < 2 * alone / together < 1.1  # one thread: no faster than one after the other
+
+
+def test_vector_bench_takes_turns_and_reports_the_ceiling_beside_the_speedup():
+    from monorail_env.envs.bench import bench_vector
+
+    v = bench_vector("MonorailSingleCar-v0", num_envs=2, steps=6, rounds=3)
+    assert v["rounds"] == 3 and len(v["speedup_rounds"]) == 3 and len(v["physics_ceiling_rounds"]) == 3
+    assert v["speedup"] > 0 and v["physics_ceiling"] > 0
+    assert v["fraction_of_ceiling"] == pytest.approx(v["speedup"] / v["physics_ceiling"])
+    with pytest.raises(ValueError, match="rounds = 7: must be in 1..steps"):
+        bench_vector("MonorailSingleCar-v0", num_envs=2, steps=6, rounds=7)

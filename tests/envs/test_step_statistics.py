@@ -1,10 +1,13 @@
-"""The compiled per-step D1/D2 statistics against ``metrics.overturning_coefficient``."""
+"""The compiled per-step statistics: D1/D2 against ``metrics.overturning_coefficient``, the action's
+clip and the observation against the numpy expressions they replace."""
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 
-from monorail_env.envs.step_statistics import bogie_safety
+import monorail_env  # noqa: F401
+from monorail_env.envs.step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action
 from monorail_env.metrics import overturning_coefficient
 
 
@@ -29,3 +32,53 @@ def test_bogie_values_car_values_and_maxima_match_the_metrics_function():
     np.testing.assert_array_equal(d2, want_d2.reshape(-1, 2).max(axis=1))
     np.testing.assert_array_equal(d2_max, np.maximum(0.2, d2))
     np.testing.assert_array_equal(d1_max, np.maximum(0.2, d1))
+
+
+def test_action_clip_is_numpys_clip_and_refuses_non_finite_values():
+    rng = np.random.default_rng(5)
+    for dtype in (np.float64, np.float32):
+        action = (3.0 * rng.standard_normal(24)).astype(dtype)
+        action[:3] = [-0.0, 1.0, -1.0]
+        out = np.full(24, np.nan)
+        assert clip_finite_action(action, out)
+        np.testing.assert_array_equal(out, np.clip(action.astype(np.float64), -1.0, 1.0))
+        assert np.signbit(out[0])  # -0.0 kept, as np.clip keeps it
+        for bad in (np.nan, np.inf):
+            action[7] = bad
+            out[:] = 0.5
+            assert not clip_finite_action(action, out)
+            assert (out == 0.5).all()  # untouched: the env's checks then name the element
+
+
+def _numpy_observation(env) -> np.ndarray:
+    """0.5.1's ``_observe``: one numpy expression per block (noise off)."""
+    sim = env._sim
+    lin, ang = sim.measure_accelerations()
+    s = env.observation_structure
+    obs = np.zeros_like(env._obs)
+    obs[s["floor_acceleration"]] = lin[:, :, 2:0:-1].ravel()
+    obs[s["angular_acceleration"]] = ang.ravel()
+    obs[s["damper_velocity"]] = sim.damper_velocity_mps[env._ctrl_idx]
+    obs[s["damper_stroke"]] = sim.damper_stroke_m[env._ctrl_idx]
+    obs[s["previous_action"]] = env._action
+    obs[s["speed"]] = sim.car_speed_mps.mean()
+    obs[s["floor_velocity_estimate"]] = sim.floor_velocity_estimate().ravel()
+    obs[s["angular_velocity"]] = sim.car_body_angular_velocity().ravel()
+    radial = sim.tyre_radial_force_N
+    left, right = np.maximum(radial[env._stab_l], 0.0), np.maximum(radial[env._stab_r], 0.0)
+    total = left + right
+    obs[s["stabilizing_imbalance"]] = np.divide(left - right, total, out=np.zeros_like(total), where=total > 0.0)
+    return obs
+
+
+def test_every_observation_block_is_the_numpy_expressions_bit_for_bit():
+    env = gym.make("monorail_env:MonorailTrain-v1", observe_speed=True, observe_stabilizing_imbalance=True,
+                   n_cars=3).unwrapped
+    env.reset(seed=2)
+    assert set(env.observation_structure) == set(OBSERVATION_BLOCKS)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        got = env._observe()
+        np.testing.assert_array_equal(got, _numpy_observation(env))
+        assert np.count_nonzero(got) > 0.9 * got.size  # every block is written (a missed one stays 0)

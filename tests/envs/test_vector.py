@@ -122,3 +122,33 @@ def test_per_car_vec_env_on_threads_equals_one_thread():
     assert ended > 0
     threaded.close()
     serial.close()
+
+
+def _assert_same_infos(a: dict, b: dict) -> None:
+    """Gymnasium's batched infos equal: keys in the same order, each array's dtype and values."""
+    assert list(a) == list(b)
+    for key in a:
+        if isinstance(a[key], dict):
+            _assert_same_infos(a[key], b[key])
+            continue
+        assert a[key].dtype == b[key].dtype and a[key].shape == b[key].shape, key
+        if a[key].dtype == object:
+            assert [repr(x) for x in a[key]] == [repr(x) for x in b[key]], key
+        else:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_batched_infos_are_gymnasiums_on_every_step(mode):
+    """The threaded env's batched infos against SyncVectorEnv's on the same steps, including those
+    where episodes end (their summaries nested, a reason a string on some envs only) and reset."""
+    threaded = ThreadedVectorEnv(_fns(3), num_threads=2, autoreset_mode=mode)
+    sync = SyncVectorEnv(_fns(3), autoreset_mode=mode)
+    threaded.reset(seed=4)
+    sync.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        action = rng.uniform(-1, 1, threaded.action_space.shape).astype(np.float32)
+        _assert_same_infos(threaded.step(action)[4], sync.step(action)[4])
+    threaded.close()
+    sync.close()
