@@ -16,8 +16,9 @@ single envs with the same seeds (tested), whatever the thread timing.
 from __future__ import annotations
 
 import os
+import threading
+import weakref
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from copy import deepcopy
 from typing import Any
 
@@ -30,6 +31,80 @@ from gymnasium.vector.utils import concatenate, iterate
 def default_threads(num_envs: int) -> int:
     """One thread per env (the calling thread counting as one), at most one per core."""
     return max(1, min(num_envs, os.cpu_count() or 1))
+
+
+class _Slot:
+    """One index's result from a worker: ``result()`` waits for it (and re-raises its error)."""
+
+    __slots__ = ("_ready", "value", "error")
+
+    def __init__(self) -> None:
+        self._ready = threading.Lock()
+        self._ready.acquire()
+        self.value: Any = None
+        self.error: BaseException | None = None
+
+    def result(self) -> Any:
+        with self._ready:
+            pass
+        if self.error is not None:
+            raise self.error
+        return self.value
+
+
+class _Worker:
+    """A persistent thread that runs a list of work items when started, handing each result back
+    through a lock. Locks are the cheapest wake-up Python has: a hand-off costs about 22 us on the
+    reference VM in its slow hours, against about 100 us for a ThreadPoolExecutor's submit and
+    Future (``docs/scaling.md`` §3), and a vector step makes one per worker."""
+
+    def __init__(self, name: str) -> None:
+        self._go = threading.Lock()
+        self._go.acquire()
+        self._idle = threading.Lock()  # held while a batch runs: a new batch waits for the last one
+        self._batch: tuple[Callable[[int], Any], list[tuple[int, _Slot]]] | None = None
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def start(self, work: Callable[[int], Any], indices: list[int]) -> dict[int, _Slot]:
+        self._idle.acquire()
+        slots = {i: _Slot() for i in indices}
+        self._batch = (work, list(slots.items()))
+        self._go.release()
+        return slots
+
+    def _loop(self) -> None:
+        while True:
+            self._go.acquire()
+            batch, self._batch = self._batch, None
+            if batch is None:  # stop()
+                return
+            self._run(*batch)
+            del batch  # hold nothing of the caller's (its stepper, its envs) while waiting
+            self._idle.release()
+
+    @staticmethod
+    def _run(work: Callable[[int], Any], slots: list[tuple[int, _Slot]]) -> None:
+        for i, slot in slots:
+            try:
+                slot.value = work(i)
+            except BaseException as exc:  # handed to the caller, as a Future would
+                slot.error = exc
+            slot._ready.release()
+
+    def stop(self, join: bool = True) -> None:
+        """End the thread after its current batch (``join``: and wait for it)."""
+        self._idle.acquire()
+        self._batch = None
+        self._go.release()
+        if join and threading.current_thread() is not self._thread:
+            self._thread.join()
+
+
+def _stop_workers(workers: list[_Worker]) -> None:
+    """A collected stepper's threads end with it (``TrainStepper.close`` also joins them)."""
+    for worker in workers:
+        worker.stop(join=False)
 
 
 class TrainStepper:
@@ -45,14 +120,17 @@ class TrainStepper:
         if threads < 1:
             raise ValueError(f"num_threads = {num_threads!r}: must be >= 1")
         self.num_threads = threads
-        self._pool = (ThreadPoolExecutor(max_workers=threads - 1, thread_name_prefix="monorail-env")
-                      if threads > 1 else None)
+        self._workers = [_Worker(f"monorail-env-{w}") for w in range(1, threads)]
+        self._finalizer = weakref.finalize(self, _stop_workers, self._workers)
 
     def _run(self, work: Callable[[int], Any], finish: Callable[[int, Any], Any], indices: Sequence[int]) -> list[Any]:
         """work(i) for each index on the threads, finish(i, work's result) on the calling thread in order."""
-        pending: dict[int, Any] = {}
-        if self._pool is not None:
-            pending = {i: self._pool.submit(work, i) for k, i in enumerate(indices) if k % self.num_threads}
+        indices = list(indices)
+        pending: dict[int, _Slot] = {}
+        for w, worker in enumerate(self._workers, start=1):
+            mine = [i for k, i in enumerate(indices) if k % self.num_threads == w]
+            if mine:
+                pending.update(worker.start(work, mine))
         # the calling thread does its share in order, finishing each env as soon as its work is done
         return [finish(i, pending[i].result() if i in pending else work(i)) for i in indices]
 
@@ -76,8 +154,9 @@ class TrainStepper:
         return self._run(work, finish, range(len(self.envs)))
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
+        if self._finalizer.detach() is not None:
+            for worker in self._workers:
+                worker.stop()
 
 
 class ThreadedVectorEnv(SyncVectorEnv):

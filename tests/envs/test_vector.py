@@ -152,3 +152,40 @@ def test_batched_infos_are_gymnasiums_on_every_step(mode):
         _assert_same_infos(threaded.step(action)[4], sync.step(action)[4])
     threaded.close()
     sync.close()
+
+
+def test_stepper_threads_hand_back_errors_and_end_with_the_stepper():
+    import functools
+    import gc
+    import threading
+
+    from monorail_env.envs.vector import TrainStepper
+
+    def threads() -> int:
+        return sum(t.name.startswith("monorail-env-") for t in threading.enumerate())
+
+    before = threads()
+    stepper = TrainStepper([None] * 5, num_threads=3)
+    assert threads() == before + 2
+    assert stepper.map(lambda i: i * i) == [0, 1, 4, 9, 16]  # indices 1, 4 and 2 on the two workers
+
+    def fails_on_worker(i: int) -> int:
+        if i == 4:
+            raise ZeroDivisionError("index 4")
+        return i
+
+    with pytest.raises(ZeroDivisionError, match="index 4"):
+        stepper.map(fails_on_worker)
+    assert stepper.map(lambda i: -i) == [0, -1, -2, -3, -4]  # usable after an error
+    # work that holds the stepper, as TrainStepper.step's does: the idle workers must let it go
+    assert stepper.map(functools.partial(lambda st, i: st.num_threads + i, stepper)) == [3, 4, 5, 6, 7]
+    del stepper
+    gc.collect()
+    for _ in range(100):  # the collected stepper's workers end (they held none of its references)
+        if threads() == before:
+            break
+        threading.Event().wait(0.01)
+    assert threads() == before
+    closed = TrainStepper([None] * 2, num_threads=2)
+    closed.close()
+    assert threads() == before
