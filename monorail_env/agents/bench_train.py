@@ -4,14 +4,15 @@ The same learner on both (PPO, ``MlpPolicy``, 4 envs, one torch thread, ``n_step
 update), timed over ``--timesteps`` env steps after a first update that is not timed (it compiles
 and fills caches): the monorail id with the threaded vec env (``envs.vector_sb3.ThreadedVecEnv``,
 ``monorail train``'s default) and with SB3's ``DummyVecEnv``, HalfCheetah-v5 with ``DummyVecEnv``
-(its fastest here: a step costs less than a thread hand-off). Prints steps/s and the ratios
-measured in the same run.
+(its fastest here: a step costs less than a thread hand-off). The three take turns, one update
+each per round. Prints steps/s and the ratio, the median of the rounds'.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import time
 from collections.abc import Callable
 from typing import Any
@@ -20,11 +21,9 @@ from typing import Any
 REFERENCE_ID = "HalfCheetah-v5"
 
 
-def bench_train(env_id: str, vec_env: str, n_envs: int = 4, timesteps: int = 8192, n_steps: int = 512,
-                seed: int = 0) -> dict[str, Any]:
-    """PPO env steps/s (rollouts and updates) on ``env_id`` with ``vec_env`` ("threaded" or "dummy")."""
+def _learner(env_id: str, vec_env: str, n_envs: int, n_steps: int, seed: int) -> tuple[Any, Any]:
+    """A PPO learner on ``n_envs`` envs of ``env_id`` with ``vec_env`` ("threaded" or "dummy"), and its vec env."""
     import gymnasium as gym
-    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -35,21 +34,49 @@ def bench_train(env_id: str, vec_env: str, n_envs: int = 4, timesteps: int = 819
 
     if vec_env not in ("threaded", "dummy"):
         raise ValueError(f"vec_env = {vec_env!r}: allowed values are 'threaded', 'dummy'")
-    if timesteps < n_envs * n_steps:
-        raise ValueError(f"timesteps = {timesteps}: at least one update, n_envs * n_steps = {n_envs * n_steps}")
-    torch.set_num_threads(1)
     fns: list[Callable[[], gym.Env]] = [lambda: gym.wrappers.RecordEpisodeStatistics(_make(env_id))
                                         for _ in range(n_envs)]
     venv = ThreadedVecEnv(fns) if vec_env == "threaded" else DummyVecEnv(fns)
     venv.seed(seed)
     model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=256, n_epochs=4, seed=seed, device="cpu", verbose=0)
-    model.learn(n_envs * n_steps)  # untimed: the first update
-    t0 = time.perf_counter()
-    model.learn(timesteps, reset_num_timesteps=False)
-    wall = time.perf_counter() - t0
-    venv.close()
-    return {"id": env_id, "vec_env": vec_env, "n_envs": n_envs, "timesteps": timesteps, "wall_s": wall,
-            "steps_per_s": timesteps / wall}
+    return model, venv
+
+
+def bench_train(env_id: str, n_envs: int = 4, timesteps: int = 8192, n_steps: int = 512,
+                seed: int = 0) -> dict[str, Any]:
+    """PPO env steps/s (rollouts and updates) on ``env_id`` with the threaded and the dummy vec env,
+    and on HalfCheetah-v5 with the dummy one, the three learners taking turns one update
+    (``n_envs * n_steps`` steps) at a time after a first, untimed update each (it compiles and
+    fills caches). ``ratio_to_reference`` is the median over the rounds of the faster monorail
+    learner's rate over HalfCheetah's in the same round: a shared VM's speed drifts within a
+    minute, and three runs one after the other put the ratio anywhere in 0.25-0.45."""
+    import torch
+
+    per_update = n_envs * n_steps
+    if timesteps < per_update:
+        raise ValueError(f"timesteps = {timesteps}: at least one update, n_envs * n_steps = {per_update}")
+    torch.set_num_threads(1)
+    specs = [(env_id, "threaded"), (env_id, "dummy"), (REFERENCE_ID, "dummy")]
+    learners = [_learner(i, v, n_envs, n_steps, seed) for i, v in specs]
+    for model, _ in learners:
+        model.learn(per_update)  # untimed: the first update
+    rounds = timesteps // per_update
+    walls: list[list[float]] = [[] for _ in specs]
+    for _ in range(rounds):
+        for (model, _), wall in zip(learners, walls, strict=True):
+            t0 = time.perf_counter()
+            model.learn(per_update, reset_num_timesteps=False)
+            wall.append(time.perf_counter() - t0)
+    for _, venv in learners:
+        venv.close()
+    done = rounds * per_update
+    runs: list[dict[str, Any]] = [
+        {"id": i, "vec_env": v, "n_envs": n_envs, "timesteps": done, "wall_s": sum(w), "steps_per_s": done / sum(w),
+         "round_wall_s": w} for (i, v), w in zip(specs, walls, strict=True)]
+    best = 0 if done / sum(walls[0]) >= done / sum(walls[1]) else 1
+    ratios = [ref / mine for mine, ref in zip(walls[best], walls[2], strict=True)]
+    return {"runs": runs, "best": runs[best]["vec_env"], "rounds": rounds, "round_ratios": ratios,
+            "ratio_to_reference": statistics.median(ratios)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,12 +90,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--n-envs {args.n_envs}: must be >= 1")
     from ..bench import hardware
 
-    runs = [bench_train(args.id, "threaded", args.n_envs, args.timesteps),
-            bench_train(args.id, "dummy", args.n_envs, args.timesteps),
-            bench_train(REFERENCE_ID, "dummy", args.n_envs, args.timesteps)]
-    best = max(runs[:2], key=lambda r: r["steps_per_s"])
-    result = {"hardware": hardware(), "runs": runs,
-              "ratio_to_reference": best["steps_per_s"] / runs[2]["steps_per_s"]}
+    bench = bench_train(args.id, args.n_envs, args.timesteps)
+    runs = bench["runs"]
+    result = {"hardware": hardware(), **bench}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -78,7 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'id':<20}{'vec env':>10}{'steps/s':>10}{'wall s':>8}")
     for r in runs:
         print(f"{r['id']:<20}{r['vec_env']:>10}{r['steps_per_s']:>10.0f}{r['wall_s']:>8.1f}")
-    print(f"{args.id} ({best['vec_env']}) trains at {result['ratio_to_reference']:.2f} x {REFERENCE_ID}'s rate")
+    print(f"{args.id} ({bench['best']}) trains at {bench['ratio_to_reference']:.2f} x {REFERENCE_ID}'s rate (median of "
+          f"{bench['rounds']} rounds in turn: {', '.join(f'{r:.2f}' for r in bench['round_ratios'])})")
     return 0
 
 
