@@ -83,6 +83,10 @@ class D2Lagrangian(BaseCallback):
     def _on_training_start(self) -> None:
         if self.training_env.get_attr("comfort_baseline")[0] != "passive_twin":
             raise ValueError("lagrangian: needs comfort_baseline='passive_twin' (the twin's D2 is the reference)")
+        level = self.training_env.get_attr("info_level")[0]
+        if level != "full":
+            raise ValueError(f"lagrangian: needs info_level='full' (it reads info['d2'] and info['baseline_d2']), "
+                             f"got info_level = {level!r}")
         self.power = float(self.training_env.get_attr("d2_excess_power")[0])
         self.training_env.set_attr("d2_excess_weight", self.weight)
 

@@ -58,9 +58,11 @@ def _quiet_mujoco_warnings() -> Iterator[None]:
             os.chdir(old_cwd)
 
 
-def _make(env_id: str) -> gym.Env:
+def _make(env_id: str, **monorail_kwargs: Any) -> gym.Env:
+    """``env_id`` made with ``gym.make``; ``monorail_kwargs`` go to the monorail ids only."""
     if env_id != REFERENCE_ID:
-        return gym.make(env_id if ":" in env_id or env_id not in ENV_IDS else f"monorail_env:{env_id}")
+        return gym.make(env_id if ":" in env_id or env_id not in ENV_IDS else f"monorail_env:{env_id}",
+                        **monorail_kwargs)
     try:
         import imageio  # noqa: F401 - Gymnasium's MuJoCo renderer imports it (for saving videos)
     except ImportError:
@@ -85,9 +87,9 @@ def _dim(space: gym.Space) -> int:
 class _TimedEnv:
     """One env stepped with seeded random actions; step and reset time kept apart."""
 
-    def __init__(self, env_id: str, seed: int) -> None:
+    def __init__(self, env_id: str, seed: int, **monorail_kwargs: Any) -> None:
         t0 = time.perf_counter()
-        self.env_id, self.env = env_id, _make(env_id)
+        self.env_id, self.env = env_id, _make(env_id, **monorail_kwargs)
         self.make_s = time.perf_counter() - t0
         self.env.action_space.seed(seed)
         t0 = time.perf_counter()
@@ -128,7 +130,7 @@ class _TimedEnv:
 
 
 def bench_envs(env_ids: Sequence[str], steps: int = DEFAULT_STEPS, seed: int = 0,
-               rounds: int = DEFAULT_ROUNDS) -> list[dict[str, Any]]:
+               rounds: int = DEFAULT_ROUNDS, **monorail_kwargs: Any) -> list[dict[str, Any]]:
     """Env steps/s of each id with random actions (step time only, and with the resets included).
 
     The ids take turns: ``rounds`` rounds of ``steps / rounds`` steps each, so that a machine whose
@@ -137,7 +139,7 @@ def bench_envs(env_ids: Sequence[str], steps: int = DEFAULT_STEPS, seed: int = 0
         raise ValueError(f"steps = {steps!r}: must be >= 1")
     if rounds < 1 or rounds > steps:
         raise ValueError(f"rounds = {rounds!r}: must be in 1..steps ({steps})")
-    timed = [_TimedEnv(env_id, seed) for env_id in env_ids]
+    timed = [_TimedEnv(env_id, seed, **monorail_kwargs) for env_id in env_ids]
     for r in range(rounds):
         block = steps // rounds + (1 if r < steps % rounds else 0)
         for t in timed:
@@ -167,7 +169,7 @@ def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int
 
 
 def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: int = 0,
-                 rounds: int = DEFAULT_ROUNDS) -> dict[str, Any]:
+                 rounds: int = DEFAULT_ROUNDS, **monorail_kwargs: Any) -> dict[str, Any]:
     """Env steps/s (summed over the trains) of ``num_envs`` trains in the threaded vector env, and of a
     one-env vector of the same id (the same overheads), each train ``steps`` steps with its autoresets
     (the settling of a new episode included, as in training); and the same trains' bare physics
@@ -183,7 +185,7 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
         raise ValueError(f"rounds = {rounds!r}: must be in 1..steps ({steps})")
     name = env_id.split(":")[-1]
     kwargs = __import__("monorail_env.envs", fromlist=["ENV_SPECS"]).ENV_SPECS[name]
-    venvs = {n: make_threaded_vector_env(num_envs=n, **kwargs) for n in (1, num_envs)}
+    venvs = {n: make_threaded_vector_env(num_envs=n, **kwargs, **monorail_kwargs) for n in (1, num_envs)}
     for venv in venvs.values():
         venv.action_space.seed(seed)
         venv.reset(seed=seed)
@@ -236,6 +238,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="also time the threaded vector env with N trains (default N: one per core)")
     parser.add_argument("--vector-ids", nargs="+", default=["MonorailTrain-v0", "MonorailTrain-v1"],
                         help="ids for --vector")
+    parser.add_argument("--info-level", choices=("full", "minimal"), default="full",
+                        help="the monorail ids' info_level (minimal: what a training loop reads)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     args = parser.parse_args(argv)
     if args.steps < 1:
@@ -246,15 +250,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--vector {args.vector}: must be >= 1")
     import monorail_env  # noqa: F401 - registers the ids
 
-    results = bench_envs(args.ids, args.steps, args.seed, args.rounds)
-    vector = ([bench_vector(i, args.vector, args.steps, args.seed, args.rounds) for i in args.vector_ids]
+    extra = {"info_level": args.info_level}
+    results = bench_envs(args.ids, args.steps, args.seed, args.rounds, **extra)
+    vector = ([bench_vector(i, args.vector, args.steps, args.seed, args.rounds, **extra) for i in args.vector_ids]
               if args.vector is not None else [])
     if args.json:
-        print(json.dumps({"hardware": _hardware(), "results": results, "vector": vector}, indent=2))
+        print(json.dumps({"hardware": _hardware(), "info_level": args.info_level, "results": results, "vector": vector},
+                         indent=2))
         return 0
     hw = _hardware()
     print(f"{hw['cpu']}, python {hw['python']}, mujoco {hw['mujoco']}; one process, random actions, "
-          f"{args.steps} steps each, the ids in turn over {args.rounds} rounds")
+          f"{args.steps} steps each, the ids in turn over {args.rounds} rounds; info_level {args.info_level}")
     header = f"{'id':<24} {'obs':>4} {'act':>4} {'dt ms':>6} {'steps/s':>9} {'w/ resets':>9} {'x real time':>11}"
     print(header)
     print("-" * len(header))

@@ -58,6 +58,8 @@ REFERENCE_DAMPER_POWER_W = 100.0
 ACTION_MODES = ("force", "current", "damping", "passive_offset", "passive")
 #: What the comfort reward is measured against: nothing (the absolute weighted mean square), or a
 #: passive twin: the same train with passive dampers on the same beam, stepped alongside.
+#: What ``info_level`` may be (see the class docstring's Episode End).
+INFO_LEVELS = ("full", "minimal")
 COMFORT_BASELINES = ("none", "passive_twin")
 #: Largest ``d2_excess_power`` (a bound that catches typos): at 32 the p-norm of a D2 history is
 #: already its largest value within a factor n^(1/32) for n steps at that value (1.27 for 2000).
@@ -298,7 +300,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     values), ``realised_damper_force`` (N), ``damper_power`` (W), ``commanded_damper_force`` (N,
     force mode) or ``commanded_damper_current`` and ``damper_current`` (A, current mode),
     ``weighted_acceleration_ms`` (m^2/s^4, (cars, points, [vertical, lateral])), ``time_s``,
-    ``head_position_m`` and ``speed_mps``.
+    ``head_position_m`` and ``speed_mps``. With ``info_level="minimal"`` a step's ``info`` holds
+    only the reward terms, ``time_s`` and, where the episode ends, its reason and
+    ``episode_summary`` (the same values): a training loop that reads no more skips building and
+    batching the per-damper and per-car arrays (the per-car view and the ``lagrangian`` option
+    read them, and refuse "minimal"; evaluation makes its envs with "full").
 
     ## Arguments
     ``gym.make(id, **kwargs)``; those in ``RESET_OPTIONS`` can also change per episode through
@@ -341,7 +347,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * 0.4.0, every id: reward, action and observation unchanged (0.3.0's observations bit for bit);
       new optional kwargs ``d2_excess_weight`` and ``observe_stabilizing_imbalance`` (off by default),
       and ``info["baseline_d2"]`` where a passive twin is stepped. 0.5.0: new optional kwarg
-      ``d2_excess_power`` (default 1: the 0.4.0 term).
+      ``d2_excess_power`` (default 1: the 0.4.0 term). 0.5.2: new optional kwarg ``info_level``
+      (default "full": the info as before).
     * 0.3.0, every id: the tyre spins are integrated in the force kernel (``tyre_spin="kernel"``)
       instead of as 80 hinged MuJoCo bodies: the same physics (floor accelerations within 0.1 %,
       tyre, traction and coupler forces within 2 %, modes within 1 %: tests/physics/test_tyre_spin.py)
@@ -388,6 +395,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         observe_angular_velocity: bool = False,
         observe_stabilizing_imbalance: bool = False,
         comfort_baseline: str = "none",
+        info_level: str = "full",
         render_mode: str | None = None,
         width: int = 640,
         height: int = 360,
@@ -432,6 +440,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if comfort_baseline not in COMFORT_BASELINES:
             raise ValueError(f"comfort_baseline = {comfort_baseline!r}: allowed values are {list(COMFORT_BASELINES)}")
         self.comfort_baseline = comfort_baseline
+        if info_level not in INFO_LEVELS:
+            raise ValueError(f"info_level = {info_level!r}: allowed values are {list(INFO_LEVELS)}")
+        self.info_level = info_level
         self._twin: TrainSimulator | None = None
         self._noise_std_pair = _noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = _noise_pair("sensor_bias_std", sensor_bias_std)
@@ -833,6 +844,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         truncated = "truncation_reason" in ends
         reward, terms = self._get_rew(ms, ms_base, float(self._d2_b[worst_bogie]), d2_twin_worst, power, terminated,
                                       steps_left)
+        if self.info_level == "minimal":
+            info = {**terms, **ends, "time_s": sim.time_s}
+            if terminated or truncated:
+                info["episode_summary"] = self._episode_summary()
+                self._ended = ends.get("termination_reason") or ends.get("truncation_reason")
+            return obs, reward, terminated, truncated, info
         info = {**terms, **ends, "time_s": sim.time_s, **self._motion(), "d1": self._d1.copy(), "d2": self._d2.copy(),
                 "realised_damper_force": sim.damper_force_N[self._ctrl_idx], "damper_power": power,
                 "weighted_acceleration_ms": ms}

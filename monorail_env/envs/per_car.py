@@ -108,8 +108,13 @@ def car_rewards(env: MonorailTrainEnv, info: dict[str, Any], point_power: float 
 
 
 def _train(env: gym.Env) -> MonorailTrainEnv:
-    """The MonorailTrainEnv under ``env``'s wrappers (what every registered id makes)."""
-    return cast(MonorailTrainEnv, env.unwrapped)
+    """The MonorailTrainEnv under ``env``'s wrappers (what every registered id makes); the per-car
+    rewards are read from its full ``info``."""
+    train = cast(MonorailTrainEnv, env.unwrapped)
+    if train.info_level != "full":
+        raise ValueError(f"info_level = {train.info_level!r}: the per-car view reads each car's statistics from "
+                         "the full info; make the env with info_level='full'")
+    return train
 
 
 class MonorailPerCarEnv(_ParallelBase):

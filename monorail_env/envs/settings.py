@@ -67,6 +67,8 @@ class EnvSettings:
     observe_stabilizing_imbalance: bool = _setting(False, "observe each bogie's signed stabilizing-tyre load "
                                                    "imbalance (D2 with its side)")
     comfort_baseline: str = _setting("none", '"none" or "passive_twin": comfort measured against a passive twin')
+    info_level: str = _setting("full", '"full": every per-step statistic in info; "minimal": the reward terms, '
+                               "time_s and the episode's end only, for training loops that read no more")
     render_mode: str | None = _setting(None, 'None or "rgb_array" (MUJOCO_GL=egl or osmesa when headless)')
     width: int = _setting(640, "rendered frame width in pixels (at most 1280)")
     height: int = _setting(360, "rendered frame height in pixels (at most 720)")
@@ -101,6 +103,6 @@ RESET_OPTIONS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(EnvSet
 
 def without_passive_twin(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """``kwargs`` with the reward's passive twin left out (``comfort_baseline="none"`` and no reward
-    term that needs the twin): for evaluation, which reads the episode summary, not the reward, and
-    need not step a second train."""
-    return {**kwargs, "comfort_baseline": "none", "d2_excess_weight": 0.0}
+    term that needs the twin) and the full ``info``: for evaluation, which reads the episode summary
+    and the dampers' power, not the reward, and need not step a second train."""
+    return {**kwargs, "comfort_baseline": "none", "d2_excess_weight": 0.0, "info_level": "full"}

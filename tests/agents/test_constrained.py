@@ -18,7 +18,8 @@ class _Envs:
     """What the callback touches of SB3's training VecEnv: get_attr and set_attr."""
 
     def __init__(self, power: float):
-        self.attrs = {"comfort_baseline": "passive_twin", "d2_excess_power": power, "d2_excess_weight": None}
+        self.attrs = {"comfort_baseline": "passive_twin", "d2_excess_power": power, "d2_excess_weight": None,
+                      "info_level": "full"}
 
     def get_attr(self, name):
         return [self.attrs[name]]
@@ -93,6 +94,10 @@ def test_bad_options_and_envs_without_a_twin_are_refused():
     envs.attrs["comfort_baseline"] = "none"
     cb.model = _model(envs)
     with pytest.raises(ValueError, match="lagrangian: needs comfort_baseline='passive_twin'"):
+        cb._on_training_start()
+    envs.attrs["comfort_baseline"] = "passive_twin"
+    envs.attrs["info_level"] = "minimal"  # its infos would lack d2: the multiplier would never move
+    with pytest.raises(ValueError, match="lagrangian: needs info_level='full'.*got info_level = 'minimal'"):
         cb._on_training_start()
 
 

@@ -85,3 +85,14 @@ def test_vector_bench_takes_turns_and_reports_the_ceiling_beside_the_speedup():
     assert v["fraction_of_ceiling"] == pytest.approx(v["speedup"] / v["physics_ceiling"])
     with pytest.raises(ValueError, match="rounds = 7: must be in 1..steps"):
         bench_vector("MonorailSingleCar-v0", num_envs=2, steps=6, rounds=7)
+
+
+def test_info_level_reaches_the_monorail_ids(capsys, monkeypatch):
+    from monorail_env.envs import bench
+
+    made = []
+    make = bench._make
+    monkeypatch.setattr(bench, "_make", lambda env_id, **kw: (made.append((env_id, kw)), make(env_id, **kw))[1])
+    assert main(["--steps", "5", "--ids", "MonorailSingleCar-v0", "--info-level", "minimal", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["info_level"] == "minimal" and made == [("MonorailSingleCar-v0", {"info_level": "minimal"})]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import monorail_env  # noqa: F401
 from monorail_env.envs.step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action
@@ -82,3 +83,40 @@ def test_every_observation_block_is_the_numpy_expressions_bit_for_bit():
         got = env._observe()
         np.testing.assert_array_equal(got, _numpy_observation(env))
         assert np.count_nonzero(got) > 0.9 * got.size  # every block is written (a missed one stays 0)
+
+
+def test_minimal_info_holds_the_reward_terms_and_the_end_with_the_full_infos_values():
+    """``info_level="minimal"`` changes only what ``info`` holds: the same observations, rewards,
+    ends and reward terms as the full info, step for step, and the episode's summary at its end."""
+    kw = {"episode_duration": 0.3}
+    full = gym.make("monorail_env:MonorailTrain-v1", **kw)
+    minimal = gym.make("monorail_env:MonorailTrain-v1", info_level="minimal", **kw)
+    full.reset(seed=3)
+    minimal.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        action = rng.uniform(-1, 1, full.action_space.shape).astype(np.float32)
+        a, b = full.step(action), minimal.step(action)
+        for x, y in zip(a[:4], b[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        info_full, info_min = a[4], b[4]
+        assert set(info_min) <= set(info_full)
+        want = {k for k in info_full if k.startswith("reward_")} | {"time_s"}
+        ended = a[2] or a[3]
+        if ended:
+            want |= {"episode_summary"} | {k for k in info_full if k.endswith("_reason")}
+        assert set(info_min) == want
+        for k in want:
+            assert info_min[k] == info_full[k], k
+        if ended:
+            break
+    assert ended
+    with pytest.raises(ValueError, match=r"info_level = 'some': allowed values are \['full', 'minimal'\]"):
+        gym.make("monorail_env:MonorailTrain-v1", info_level="some")
+
+
+def test_the_per_car_view_refuses_the_minimal_info():
+    from monorail_env.envs.per_car import MonorailPerCarEnv
+
+    with pytest.raises(ValueError, match="info_level = 'minimal': the per-car view reads"):
+        MonorailPerCarEnv("MonorailTrain-v1", info_level="minimal")
