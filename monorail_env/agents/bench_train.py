@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     hw = result["hardware"]
     print(f"monorail bench-train: SB3 PPO, MlpPolicy, {args.n_envs} envs, one torch thread; {hw['cpu']}, "
           f"{hw['logical_cores']} logical cores")
-    print(f"{'id':<20}{'vec env':>10}{'steps/s':>10}{'wall s':>8}")
+    print(f"{'id':<20}{'vec env':>10}{'steps/s':>10}{'wall s':>8}   (over the run)")
     for r in runs:
         print(f"{r['id']:<20}{r['vec_env']:>10}{r['steps_per_s']:>10.0f}{r['wall_s']:>8.1f}")
     print(f"{args.id} ({bench['best']}) trains at {bench['ratio_to_reference']:.2f} x {REFERENCE_ID}'s rate (median of "

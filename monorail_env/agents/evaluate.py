@@ -85,7 +85,8 @@ def _env_for(controller: str, scenario: Scenario, duration_s: float):
     else:
         raise ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, one of {list(laws.LAWS)} "
                          "(optionally with @true), ppo:<folder> or sac:<folder>")
-    env = gym.make(f"monorail_env:{env_id}", max_episode_steps=-1, **kwargs)
+    # the full info whatever the policy trained with: the evaluation reads the dampers' power
+    env = gym.make(f"monorail_env:{env_id}", max_episode_steps=-1, **{**kwargs, "info_level": "full"})
     return env, policy_record
 
 

@@ -61,8 +61,9 @@ def _quiet_mujoco_warnings() -> Iterator[None]:
 def _make(env_id: str, **monorail_kwargs: Any) -> gym.Env:
     """``env_id`` made with ``gym.make``; ``monorail_kwargs`` go to the monorail ids only."""
     if env_id != REFERENCE_ID:
+        monorail = env_id in ENV_IDS or env_id.startswith("monorail_env:")
         return gym.make(env_id if ":" in env_id or env_id not in ENV_IDS else f"monorail_env:{env_id}",
-                        **monorail_kwargs)
+                        **(monorail_kwargs if monorail else {}))
     try:
         import imageio  # noqa: F401 - Gymnasium's MuJoCo renderer imports it (for saving videos)
     except ImportError:
@@ -274,10 +275,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"{r['id']}: {r['env_steps_per_s'] / ref['env_steps_per_s']:.2f} x {REFERENCE_ID}")
     for v in vector:
         print(f"{v['id']}, threaded vector env, {v['num_envs']} trains on {v['threads']} threads: "
-              f"{v['env_steps_per_s']:.0f} env steps/s = {v['speedup']:.2f} x one env "
-              f"({v['one_env_steps_per_s']:.0f}); "
-              f"the same trains' bare physics on the threads: {v['physics_ceiling']:.2f} x alone (this machine's "
-              f"ceiling in this run), so {100 * v['fraction_of_ceiling']:.0f} % of it")
+              f"{v['env_steps_per_s']:.0f} env steps/s against {v['one_env_steps_per_s']:.0f} for one env over the "
+              f"run; the median of the rounds' ratios {v['speedup']:.2f} x; each env's train, its bare physics "
+              f"on the same threads: {v['physics_ceiling']:.2f} x alone (this machine's ceiling in this run, "
+              f"median of the rounds), so {100 * v['fraction_of_ceiling']:.0f} % of it")
     return 0
 
 

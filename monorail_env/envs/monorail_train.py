@@ -127,12 +127,11 @@ def d2_excess(d2: Any, d2_twin: Any, power: float) -> Any:
     p-norms of the two D2 histories, which tend to their maxima as p grows: the D2 maximum, the
     statistic a safety floor is judged on, with the peaks of every step counted rather than only the
     largest (slope 1 at the 0.8 limit, (D2 / 0.8)^(p - 1) below it). Scalars or arrays."""
-    if type(d2) is float and type(d2_twin) is float:  # the env's per-step call: the same IEEE operations
-        if power == 1.0:
-            return max(0.0, d2 - d2_twin)
-        return OVERTURNING_LIMIT / power * ((d2 / OVERTURNING_LIMIT) ** power - (d2_twin / OVERTURNING_LIMIT) ** power)
     if power == 1.0:
+        if type(d2) is float and type(d2_twin) is float:  # the env's per-step call: one subtraction, one max
+            return max(0.0, d2 - d2_twin)
         return np.maximum(0.0, np.subtract(d2, d2_twin))
+    # numpy's pow for p > 1 (its SIMD pow differs from Python's ** in the last bits)
     scale = OVERTURNING_LIMIT / power
     return scale * (np.power(np.divide(d2, OVERTURNING_LIMIT), power)
                     - np.power(np.divide(d2_twin, OVERTURNING_LIMIT), power))
@@ -753,8 +752,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     def _validate_action(self, action: Any) -> np.ndarray:
         # the usual call (a float array of the right shape, all finite) is one compiled check and
         # clip; anything else takes the checks below, which name what is wrong
-        if (type(action) is np.ndarray and action.dtype.char in "df" and action.shape == self._action.shape
-                and clip_finite_action(action, self._action)):
+        if (type(action) is np.ndarray and action.dtype.char in "df" and action.dtype.isnative
+                and action.shape == self._action.shape and clip_finite_action(action, self._action)):
             return self._action
         n = len(self._ctrl_idx)
         try:

@@ -54,20 +54,25 @@ class _Slot:
 
 class _Worker:
     """A persistent thread that runs a list of work items when started, handing each result back
-    through a lock. Locks are the cheapest wake-up Python has: a hand-off costs about 22 us on the
-    reference VM in its slow hours, against about 100 us for a ThreadPoolExecutor's submit and
-    Future (``docs/scaling.md`` §3), and a vector step makes one per worker."""
+    through a lock. Locks are the cheapest wake-up Python has: a vector step's hand-off costs
+    33-42 us on the reference VM in its slow hours, against 59-114 us for a ThreadPoolExecutor's
+    submit and Future (``experiments/thread_handoff.py``, ``docs/scaling.md`` §3), and a vector
+    step makes one per worker. Not re-entrant: work run on a worker must not start its stepper."""
 
     def __init__(self, name: str) -> None:
         self._go = threading.Lock()
         self._go.acquire()
         self._idle = threading.Lock()  # held while a batch runs: a new batch waits for the last one
         self._batch: tuple[Callable[[int], Any], list[tuple[int, _Slot]]] | None = None
+        self._stopping = False
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
         self._thread.start()
 
     def start(self, work: Callable[[int], Any], indices: list[int]) -> dict[int, _Slot]:
         self._idle.acquire()
+        if self._stopping:
+            self._idle.release()
+            raise RuntimeError("the stepper is closed: make a new vector env")
         slots = {i: _Slot() for i in indices}
         self._batch = (work, list(slots.items()))
         self._go.release()
@@ -77,11 +82,16 @@ class _Worker:
         while True:
             self._go.acquire()
             batch, self._batch = self._batch, None
-            if batch is None:  # stop()
+            if self._stopping or batch is None:
                 return
-            self._run(*batch)
-            del batch  # hold nothing of the caller's (its stepper, its envs) while waiting
-            self._idle.release()
+            try:
+                self._run(*batch)
+            finally:
+                # idle first: dropping the batch may collect the stepper, whose finalizer stops this worker
+                self._idle.release()
+                del batch  # hold nothing of the caller's (its stepper, its envs) while waiting
+            if self._stopping:
+                return
 
     @staticmethod
     def _run(work: Callable[[int], Any], slots: list[tuple[int, _Slot]]) -> None:
@@ -93,10 +103,17 @@ class _Worker:
             slot._ready.release()
 
     def stop(self, join: bool = True) -> None:
-        """End the thread after its current batch (``join``: and wait for it)."""
-        self._idle.acquire()
-        self._batch = None
-        self._go.release()
+        """End the thread after its current batch; ``join``: wait for that batch and the thread (the
+        finalizer does not: it may run on this worker's own thread, or while a batch runs)."""
+        if join:
+            with self._idle:  # the running batch ends first
+                self._stopping = True
+        else:
+            self._stopping = True
+        try:
+            self._go.release()
+        except RuntimeError:  # already released: the thread wakes anyway and sees the flag
+            pass
         if join and threading.current_thread() is not self._thread:
             self._thread.join()
 
@@ -122,9 +139,12 @@ class TrainStepper:
         self.num_threads = threads
         self._workers = [_Worker(f"monorail-env-{w}") for w in range(1, threads)]
         self._finalizer = weakref.finalize(self, _stop_workers, self._workers)
+        self._closed = False
 
     def _run(self, work: Callable[[int], Any], finish: Callable[[int, Any], Any], indices: Sequence[int]) -> list[Any]:
         """work(i) for each index on the threads, finish(i, work's result) on the calling thread in order."""
+        if self._closed:
+            raise RuntimeError("the stepper is closed: make a new vector env")
         indices = list(indices)
         pending: dict[int, _Slot] = {}
         for w, worker in enumerate(self._workers, start=1):
@@ -154,6 +174,7 @@ class TrainStepper:
         return self._run(work, finish, range(len(self.envs)))
 
     def close(self) -> None:
+        self._closed = True
         if self._finalizer.detach() is not None:
             for worker in self._workers:
                 worker.stop()

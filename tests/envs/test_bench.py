@@ -96,3 +96,13 @@ def test_info_level_reaches_the_monorail_ids(capsys, monkeypatch):
     assert main(["--steps", "5", "--ids", "MonorailSingleCar-v0", "--info-level", "minimal", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["info_level"] == "minimal" and made == [("MonorailSingleCar-v0", {"info_level": "minimal"})]
+
+
+def test_monorail_kwargs_do_not_reach_other_gymnasium_ids(monkeypatch):
+    from monorail_env.envs import bench
+
+    seen = []
+    monkeypatch.setattr(bench.gym, "make", lambda env_id, **kw: seen.append((env_id, kw)))
+    bench._make("Hopper-v5", info_level="minimal")
+    bench._make("MonorailSingleCar-v0", info_level="minimal")
+    assert seen == [("Hopper-v5", {}), ("monorail_env:MonorailSingleCar-v0", {"info_level": "minimal"})]

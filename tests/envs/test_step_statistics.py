@@ -120,3 +120,22 @@ def test_the_per_car_view_refuses_the_minimal_info():
 
     with pytest.raises(ValueError, match="info_level = 'minimal': the per-car view reads"):
         MonorailPerCarEnv("MonorailTrain-v1", info_level="minimal")
+
+
+def test_actions_of_any_float_byte_order_and_width_give_the_native_result():
+    env = gym.make("monorail_env:MonorailSingleCar-v0").unwrapped
+    env.reset(seed=0)
+    action = np.linspace(-1.5, 1.5, env.action_space.shape[0])
+    want = env._validate_action(action).copy()
+    for dtype in (">f8", ">f4", "<f4", np.float16, np.longdouble):
+        np.testing.assert_array_equal(env._validate_action(action.astype(dtype)), want.astype(dtype).astype(float))
+
+
+def test_d2_excess_on_floats_is_its_value_on_arrays():
+    from monorail_env.envs.monorail_train import d2_excess
+
+    rng = np.random.default_rng(1)
+    d2, twin = rng.uniform(0, 1, 2000), rng.uniform(0, 1, 2000)
+    for power in (1.0, 2.0, 8.0):
+        arrays = d2_excess(d2, twin, power)
+        assert [float(d2_excess(float(a), float(b), power)) for a, b in zip(d2, twin, strict=True)] == arrays.tolist()

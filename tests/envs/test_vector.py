@@ -189,3 +189,47 @@ def test_stepper_threads_hand_back_errors_and_end_with_the_stepper():
     closed = TrainStepper([None] * 2, num_threads=2)
     closed.close()
     assert threads() == before
+    with pytest.raises(RuntimeError, match="the stepper is closed"):
+        closed.map(lambda i: i)  # not a hang
+    closed.close()  # twice: nothing more
+
+
+def test_a_stepper_dropped_while_its_worker_is_busy_lets_its_envs_go():
+    """The caller's own work fails while a worker still runs work that holds the stepper; the
+    stepper, dropped then, is collected when the worker lets go (its finalizer runs on that worker)
+    and both its threads end."""
+    import functools
+    import gc
+    import threading
+    import time
+    import weakref
+
+    from monorail_env.envs.vector import TrainStepper
+
+    class Env:
+        pass
+
+    def threads() -> int:
+        return sum(t.name.startswith("monorail-env-") for t in threading.enumerate())
+
+    before = threads()
+    envs = [Env(), Env(), Env()]
+    alive = [weakref.ref(e) for e in envs]
+    stepper = TrainStepper(envs, num_threads=3)
+    del envs
+
+    def work(st, i):
+        if i == 0:
+            raise KeyError("the caller's own env")
+        time.sleep(0.2)
+        return len(st.envs)
+
+    with pytest.raises(KeyError):
+        stepper.map(functools.partial(work, stepper))
+    del stepper
+    for _ in range(200):
+        gc.collect()
+        if threads() == before and all(r() is None for r in alive):
+            break
+        time.sleep(0.01)
+    assert threads() == before and all(r() is None for r in alive)
