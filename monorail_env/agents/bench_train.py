@@ -73,7 +73,7 @@ def bench_train(env_id: str, n_envs: int = 4, timesteps: int = 8192, n_steps: in
     runs: list[dict[str, Any]] = [
         {"id": i, "vec_env": v, "n_envs": n_envs, "timesteps": done, "wall_s": sum(w), "steps_per_s": done / sum(w),
          "round_wall_s": w} for (i, v), w in zip(specs, walls, strict=True)]
-    best = 0 if done / sum(walls[0]) >= done / sum(walls[1]) else 1
+    best = 0 if runs[0]["steps_per_s"] >= runs[1]["steps_per_s"] else 1
     ratios = [ref / mine for mine, ref in zip(walls[best], walls[2], strict=True)]
     return {"runs": runs, "best": runs[best]["vec_env"], "rounds": rounds, "round_ratios": ratios,
             "ratio_to_reference": statistics.median(ratios)}

@@ -58,9 +58,9 @@ REFERENCE_DAMPER_POWER_W = 100.0
 ACTION_MODES = ("force", "current", "damping", "passive_offset", "passive")
 #: What the comfort reward is measured against: nothing (the absolute weighted mean square), or a
 #: passive twin: the same train with passive dampers on the same beam, stepped alongside.
+COMFORT_BASELINES = ("none", "passive_twin")
 #: What ``info_level`` may be (see the class docstring's Episode End).
 INFO_LEVELS = ("full", "minimal")
-COMFORT_BASELINES = ("none", "passive_twin")
 #: Largest ``d2_excess_power`` (a bound that catches typos): at 32 the p-norm of a D2 history is
 #: already its largest value within a factor n^(1/32) for n steps at that value (1.27 for 2000).
 MAX_D2_EXCESS_POWER = 32.0

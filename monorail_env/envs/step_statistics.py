@@ -1,9 +1,9 @@
 """The per-env-step statistics in compiled code, each one call instead of a dozen small numpy
-operations: the action's check and clip, and the safety statistics (every bogie's overturning
-coefficients D1, running tyres, and D2, stabilizing tyres, from the tyres' radial forces, each
-car's larger bogie value and the episode maxima; 15-20 us of numpy against about 2 us here per
-env step on the four-car train). Same convention as ``metrics.overturning_coefficient``; the
-env's tests hold the two equal."""
+operations: the action's check and clip, the observation vector, and the safety statistics
+(every bogie's overturning coefficients D1, running tyres, and D2, stabilizing tyres, from the
+tyres' radial forces, each car's larger bogie value and the episode maxima; 15-20 us of numpy
+against about 2 us here per env step on the four-car train). Same convention as
+``metrics.overturning_coefficient``; the env's tests hold the two equal."""
 
 from __future__ import annotations
 

@@ -110,6 +110,7 @@ class TrainSimulator:
         self.outputs = K.empty_outputs(len(t.tyre_names), len(t.bush_names), len(t.damp_names), sc.n_cars)
         self._spin_rates = self.outputs["tyre_out"][:, K.TO_SPIN_ABS]  # a view: checked after each step
         self._car_body_dofs = np.ascontiguousarray(t.car_i[:, K.BI_DOF])
+        self._angular_velocity_dofs = self._car_body_dofs[:, None] + np.arange(3, 6)  # qvel rows of the cars' rates
         self._floor_points = floor_points(self.layout)
         self.sensor_sos = ride_filter_bank(1.0 / sc.sim_dt_s)
         n_channels = sc.n_cars * K.N_SENSOR_POINTS * K.N_FILTERS
@@ -132,7 +133,6 @@ class TrainSimulator:
         index = callback.register(d, self._arrays)
         self._finalizer = weakref.finalize(self, callback.unregister, index, d._address)
         self.time_s = 0.0
-        self._angular_velocity_dofs: np.ndarray | None = None  # qvel rows of the car bodies' rates
         self.reset(seed=sc.seed)
 
     def _sensor_table(self) -> np.ndarray:
@@ -298,8 +298,6 @@ class TrainSimulator:
     def car_body_angular_velocity(self) -> np.ndarray:
         """Car-body angular velocity (rad/s) in the body frame, (n_cars, [roll, pitch, yaw]): what a
         rate gyro on the floor reads (a free joint's angular velocity is in its body's frame)."""
-        if self._angular_velocity_dofs is None:
-            self._angular_velocity_dofs = self.tables.car_i[:, K.BI_DOF][:, None] + np.arange(3, 6)
         return self.data.qvel[self._angular_velocity_dofs]  # a gather: a copy
 
     def _set_global_parameters(self) -> None:
