@@ -3,9 +3,11 @@
 The same learner on both (PPO, ``MlpPolicy``, 4 envs, one torch thread, ``n_steps`` per env per
 update), timed over ``--timesteps`` env steps after a first update that is not timed (it compiles
 and fills caches): the monorail id with the threaded vec env (``envs.vector_sb3.ThreadedVecEnv``,
-``monorail train``'s default) and with SB3's ``DummyVecEnv``, HalfCheetah-v5 with ``DummyVecEnv``
-(its fastest here: a step costs less than a thread hand-off). The three take turns, one update
-each per round. Prints steps/s and the ratio, the median of the rounds'.
+``monorail train --vec-env threaded``) and with SB3's ``DummyVecEnv`` (``monorail train``'s
+default), HalfCheetah-v5 with ``DummyVecEnv`` (its fastest here: a step costs less than a thread
+hand-off). The monorail envs are made with ``--info-level``, by default what ``monorail train``
+learns on (``agents.train.TRAINING_INFO_LEVEL``). The three take turns, one update each per
+round. Prints steps/s and the ratio, the median of the rounds'.
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ from typing import Any
 REFERENCE_ID = "HalfCheetah-v5"
 
 
-def _learner(env_id: str, vec_env: str, n_envs: int, n_steps: int, seed: int) -> tuple[Any, Any]:
-    """A PPO learner on ``n_envs`` envs of ``env_id`` with ``vec_env`` ("threaded" or "dummy"), and its vec env."""
+def _learner(env_id: str, vec_env: str, n_envs: int, n_steps: int, seed: int,
+             **monorail_kwargs: Any) -> tuple[Any, Any]:
+    """A PPO learner on ``n_envs`` envs of ``env_id`` with ``vec_env`` ("threaded" or "dummy"), and its
+    vec env; ``monorail_kwargs`` go to the monorail ids' envs only."""
     import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -34,7 +38,7 @@ def _learner(env_id: str, vec_env: str, n_envs: int, n_steps: int, seed: int) ->
 
     if vec_env not in ("threaded", "dummy"):
         raise ValueError(f"vec_env = {vec_env!r}: allowed values are 'threaded', 'dummy'")
-    fns: list[Callable[[], gym.Env]] = [lambda: gym.wrappers.RecordEpisodeStatistics(_make(env_id))
+    fns: list[Callable[[], gym.Env]] = [lambda: gym.wrappers.RecordEpisodeStatistics(_make(env_id, **monorail_kwargs))
                                         for _ in range(n_envs)]
     venv = ThreadedVecEnv(fns) if vec_env == "threaded" else DummyVecEnv(fns)
     venv.seed(seed)
@@ -43,21 +47,29 @@ def _learner(env_id: str, vec_env: str, n_envs: int, n_steps: int, seed: int) ->
 
 
 def bench_train(env_id: str, n_envs: int = 4, timesteps: int = 8192, n_steps: int = 512,
-                seed: int = 0) -> dict[str, Any]:
+                seed: int = 0, info_level: str | None = None) -> dict[str, Any]:
     """PPO env steps/s (rollouts and updates) on ``env_id`` with the threaded and the dummy vec env,
     and on HalfCheetah-v5 with the dummy one, the three learners taking turns one update
     (``n_envs * n_steps`` steps) at a time after a first, untimed update each (it compiles and
     fills caches). ``ratio_to_reference`` is the median over the rounds of the faster monorail
     learner's rate over HalfCheetah's in the same round: a shared VM's speed drifts within a
-    minute, and three runs one after the other put the ratio anywhere in 0.25-0.45."""
+    minute, and three runs one after the other put the ratio anywhere in 0.25-0.45. ``info_level``
+    (default: ``monorail train``'s, TRAINING_INFO_LEVEL) is the monorail envs'."""
     import torch
+
+    from ..envs.monorail_train import INFO_LEVELS
+    from .train import TRAINING_INFO_LEVEL
+
+    info_level = TRAINING_INFO_LEVEL if info_level is None else info_level
+    if info_level not in INFO_LEVELS:
+        raise ValueError(f"info_level = {info_level!r}: allowed values are {list(INFO_LEVELS)}")
 
     per_update = n_envs * n_steps
     if timesteps < per_update:
         raise ValueError(f"timesteps = {timesteps}: at least one update, n_envs * n_steps = {per_update}")
     torch.set_num_threads(1)
     specs = [(env_id, "threaded"), (env_id, "dummy"), (REFERENCE_ID, "dummy")]
-    learners = [_learner(i, v, n_envs, n_steps, seed) for i, v in specs]
+    learners = [_learner(i, v, n_envs, n_steps, seed, info_level=info_level) for i, v in specs]
     for model, _ in learners:
         model.learn(per_update)  # untimed: the first update
     rounds = timesteps // per_update
@@ -75,7 +87,8 @@ def bench_train(env_id: str, n_envs: int = 4, timesteps: int = 8192, n_steps: in
          "round_wall_s": w} for (i, v), w in zip(specs, walls, strict=True)]
     best = 0 if runs[0]["steps_per_s"] >= runs[1]["steps_per_s"] else 1
     ratios = [ref / mine for mine, ref in zip(walls[best], walls[2], strict=True)]
-    return {"runs": runs, "best": runs[best]["vec_env"], "rounds": rounds, "round_ratios": ratios,
+    return {"runs": runs, "best": runs[best]["vec_env"], "info_level": info_level, "rounds": rounds,
+            "round_ratios": ratios,
             "ratio_to_reference": statistics.median(ratios)}
 
 
@@ -84,21 +97,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--id", default="MonorailTrain-v1", help="the monorail id")
     parser.add_argument("--timesteps", type=int, default=8192, help="timed env steps per run")
     parser.add_argument("--n-envs", type=int, default=4)
+    from ..envs.monorail_train import INFO_LEVELS
+
+    parser.add_argument("--info-level", choices=INFO_LEVELS, default=None,
+                        help="the monorail envs' info_level (default: what monorail train learns on)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     args = parser.parse_args(argv)
     if args.n_envs < 1:
         parser.error(f"--n-envs {args.n_envs}: must be >= 1")
     from ..bench import hardware
 
-    bench = bench_train(args.id, args.n_envs, args.timesteps)
+    bench = bench_train(args.id, args.n_envs, args.timesteps, info_level=args.info_level)
     runs = bench["runs"]
     result = {"hardware": hardware(), **bench}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
     hw = result["hardware"]
-    print(f"monorail bench-train: SB3 PPO, MlpPolicy, {args.n_envs} envs, one torch thread; {hw['cpu']}, "
-          f"{hw['logical_cores']} logical cores")
+    print(f"monorail bench-train: SB3 PPO, MlpPolicy, {args.n_envs} envs, one torch thread, the monorail envs' "
+          f"info_level {bench['info_level']!r}; {hw['cpu']}, {hw['logical_cores']} logical cores")
     print(f"{'id':<20}{'vec env':>10}{'steps/s':>10}{'wall s':>8}   (over the run)")
     for r in runs:
         print(f"{r['id']:<20}{r['vec_env']:>10}{r['steps_per_s']:>10.0f}{r['wall_s']:>8.1f}")

@@ -7,7 +7,9 @@ same file). The run folder gets: ``model.zip`` (``PPO.load``/``SAC.load``), ``ve
 ``train_info.json`` (command, seed, wall time, versions), ``evaluations.npz`` and ``best_model.zip``
 from the evaluation callback on held-out seeds, ``checkpoints/`` and TensorBoard logs in ``tb/`` (with
 TensorBoard installed, the ``tensorboard`` extra); with a ``lagrangian`` entry, ``lagrangian.csv``
-(the D2 penalty's multiplier after every rollout, agents/constrained.py).
+(the D2 penalty's multiplier after every rollout, agents/constrained.py). The envs it learns on
+build the reward terms and the episode's end of a step's ``info`` only (``TRAINING_INFO_LEVEL``),
+unless the run reads more; the evaluation envs build all of it.
 """
 
 from __future__ import annotations
@@ -148,6 +150,21 @@ def wrapper_spec(spec: Any) -> tuple[type, dict[str, Any]] | None:
     if not module.startswith("monorail_env."):
         raise ValueError(f"env_wrapper = {path!r}: only wrappers from monorail_env are loaded")
     return getattr(importlib.import_module(module), name), kwargs
+
+
+#: The ``info_level`` of the envs ``monorail train`` learns on, where the run reads nothing of a
+#: step's ``info`` but the episode's end (SB3's Monitor and the summaries): "minimal" skips building
+#: the per-damper and per-car arrays (docs/scaling.md §3). The evaluation envs keep "full".
+TRAINING_INFO_LEVEL = "minimal"
+
+
+def training_env_kwargs(env_kwargs: dict[str, Any], per_car: Any, lagrangian: bool) -> dict[str, Any]:
+    """The kwargs of the envs a run learns on: ``env_kwargs`` with ``info_level`` TRAINING_INFO_LEVEL,
+    unless ``env_kwargs`` sets it, or the run reads the full info (the per-car view, the
+    ``lagrangian`` multiplier, which need "full")."""
+    if "info_level" in env_kwargs or per_car or lagrangian:
+        return dict(env_kwargs)
+    return {**env_kwargs, "info_level": TRAINING_INFO_LEVEL}
 
 
 #: SB3 vec envs ``monorail train`` can step its envs with: in turn, on threads (the same numbers,
@@ -400,7 +417,8 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     torch.set_num_threads(1)
     env_wrapper = hp.get("env_wrapper")
     per_car = hp.get("per_car", False)  # true, or a mapping of PerCarVecEnv options
-    env = make_envs(env_id, n, seed, env_kwargs, subproc, env_wrapper, per_car, vec_env=vec_env)
+    learn_kwargs = training_env_kwargs(env_kwargs, per_car, bool(hp.get("lagrangian")))
+    env = make_envs(env_id, n, seed, learn_kwargs, subproc, env_wrapper, per_car, vec_env=vec_env)
     eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, env_wrapper=env_wrapper, per_car=per_car)
     # per car: every car is a sub-env, so SB3 counts car-steps; budgets and the curve count train steps
     agents_per_episode = eval_env.num_envs if per_car else 1
@@ -477,6 +495,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
         info = {
             "algo": algo, "env_id": env_id, "timesteps": total, "seed": seed, "n_envs": n,
             "wall_time_s": wall, "steps_per_s": total / wall, "command": " ".join(sys.argv),
+            "training_info_level": learn_kwargs.get("info_level", "full"),
             "resumed_from": resume_from[0].name if resume_from is not None else None,
             **_summaries(lagrangian),
             "hyperparams": {k: (str(v) if not isinstance(v, int | float | str | bool | type(None)) else v)

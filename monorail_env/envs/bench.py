@@ -130,19 +130,24 @@ class _TimedEnv:
         return result
 
 
+def _round_sizes(steps: int, rounds: int) -> list[int]:
+    """Steps in each of ``rounds`` rounds, together ``steps`` (the first rounds take the remainder)."""
+    if steps < 1:
+        raise ValueError(f"steps = {steps!r}: must be >= 1")
+    if rounds < 1 or rounds > steps:
+        raise ValueError(f"rounds = {rounds!r}: must be in 1..steps ({steps})")
+    return [steps // rounds + (1 if r < steps % rounds else 0) for r in range(rounds)]
+
+
 def bench_envs(env_ids: Sequence[str], steps: int = DEFAULT_STEPS, seed: int = 0,
                rounds: int = DEFAULT_ROUNDS, **monorail_kwargs: Any) -> list[dict[str, Any]]:
     """Env steps/s of each id with random actions (step time only, and with the resets included).
 
     The ids take turns: ``rounds`` rounds of ``steps / rounds`` steps each, so that a machine whose
     speed drifts during the run (a shared VM) slows every id alike and their ratios hold."""
-    if steps < 1:
-        raise ValueError(f"steps = {steps!r}: must be >= 1")
-    if rounds < 1 or rounds > steps:
-        raise ValueError(f"rounds = {rounds!r}: must be in 1..steps ({steps})")
+    blocks = _round_sizes(steps, rounds)
     timed = [_TimedEnv(env_id, seed, **monorail_kwargs) for env_id in env_ids]
-    for r in range(rounds):
-        block = steps // rounds + (1 if r < steps % rounds else 0)
+    for block in blocks:
         for t in timed:
             t.run(block)
     return [t.result() for t in timed]
@@ -173,8 +178,9 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
                  rounds: int = DEFAULT_ROUNDS, **monorail_kwargs: Any) -> dict[str, Any]:
     """Env steps/s (summed over the trains) of ``num_envs`` trains in the threaded vector env, and of a
     one-env vector of the same id (the same overheads), each train ``steps`` steps with its autoresets
-    (the settling of a new episode included, as in training); and the same trains' bare physics
-    alone and on the threads (``_physics_ceiling``): the machine's own ceiling in this run. The
+    (the settling of a new episode included, as in training); and ``num_envs`` bare simulators of
+    the same scenario, without an env around them, one alone and all on the vector env's threads
+    (``_physics_ceiling``): the machine's own ceiling in this run. The
     three take turns over ``rounds`` rounds, and each ratio is the median of the rounds' ratios
     (a shared VM's speed, and what its cores give in parallel, drift within a minute)."""
     from ..physics.simulator import TrainSimulator
@@ -182,8 +188,7 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
 
     if num_envs < 1:
         raise ValueError(f"num_envs = {num_envs!r}: must be >= 1")
-    if rounds < 1 or rounds > steps:
-        raise ValueError(f"rounds = {rounds!r}: must be in 1..steps ({steps})")
+    blocks = _round_sizes(steps, rounds)
     name = env_id.split(":")[-1]
     kwargs = __import__("monorail_env.envs", fromlist=["ENV_SPECS"]).ENV_SPECS[name]
     venvs = {n: make_threaded_vector_env(num_envs=n, **kwargs, **monorail_kwargs) for n in (1, num_envs)}
@@ -197,8 +202,7 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
     simulators = [TrainSimulator(first._sim.scenario, first._sim.vehicle) for _ in range(num_envs)]
     elapsed: dict[int, float] = dict.fromkeys(venvs, 0.0)
     ratios, ceilings = [], []
-    for r in range(rounds):
-        block = steps // rounds + (1 if r < steps % rounds else 0)
+    for block in blocks:
         took = {}
         for n, venv in venvs.items():
             actions = [venv.action_space.sample() for _ in range(block)]  # drawn untimed, as bench_envs does

@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 
 import monorail_env  # noqa: F401
-from monorail_env.agents.train import SB3Policy, _safe_eval, load_hyperparams, tensorboard_log, train
+from monorail_env.agents.train import (
+    SB3Policy,
+    _safe_eval,
+    load_hyperparams,
+    tensorboard_log,
+    train,
+    training_env_kwargs,
+)
 
 #: The shipped per-car PPO (found by path from the repository root, as the docs say).
 PRETRAINED_PPO = Path(__file__).resolve().parents[2] / "agents" / "pretrained" / "ppo_per_car_MonorailTrain-v1"
@@ -27,6 +34,7 @@ def test_ppo_trains_saves_and_reloads(tmp_path):
     for name in ("model.zip", "vecnormalize.pkl", "env_kwargs.json", "train_info.json", "evaluations.npz"):
         assert (out / name).is_file(), name
     assert info["timesteps"] == 2048 and info["wall_time_s"] > 0
+    assert info["training_info_level"] == "minimal"  # the learning envs; the record keeps the user's kwargs
     record = json.loads((out / "env_kwargs.json").read_text())
     policy = SB3Policy(out)
     env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"], max_episode_steps=200)
@@ -38,6 +46,21 @@ def test_ppo_trains_saves_and_reloads(tmp_path):
     # reloading gives the same deterministic actions
     again = SB3Policy(out)
     np.testing.assert_allclose(again.predict(obs)[0], policy.predict(obs)[0])
+    env.close()
+
+
+def test_the_learning_envs_build_the_minimal_info_unless_the_run_reads_more():
+    kwargs = {"episode_duration": 2.0}
+    assert training_env_kwargs(kwargs, per_car=False, lagrangian=False) == {**kwargs, "info_level": "minimal"}
+    assert kwargs == {"episode_duration": 2.0}  # the caller's dict (saved with the run) is left alone
+    for per_car, lagrangian in ((True, False), ({"comfort_point_power": 4}, False), (False, True)):
+        assert training_env_kwargs(kwargs, per_car, lagrangian) == kwargs  # these read the full info
+    assert training_env_kwargs({"info_level": "full"}, False, False) == {"info_level": "full"}  # the user's word
+    env = gym.make("monorail_env:MonorailSingleCar-v1", **training_env_kwargs(kwargs, False, False))
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    assert "realised_damper_force" not in info and "d2" not in info
+    assert "reward_comfort_vertical" in info and "time_s" in info
     env.close()
 
 
