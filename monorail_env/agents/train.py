@@ -167,6 +167,15 @@ def training_env_kwargs(env_kwargs: dict[str, Any], per_car: Any, lagrangian: bo
     return {**env_kwargs, "info_level": TRAINING_INFO_LEVEL}
 
 
+def env_kwargs_for_vec_env(env_kwargs: dict[str, Any], vec_env: str) -> dict[str, Any]:
+    """``env_kwargs`` for envs stepped by ``vec_env``: in processes ("subproc", one per env) each env
+    steps its passive twin in turn (``twin_thread=False``: the processes already take the cores),
+    unless ``env_kwargs`` says otherwise; unchanged for the in-process vec envs."""
+    if vec_env == "subproc" and "twin_thread" not in env_kwargs:
+        return {**env_kwargs, "twin_thread": False}
+    return dict(env_kwargs)
+
+
 #: SB3 vec envs ``monorail train`` can step its envs with: in turn, on threads (the same numbers,
 #: envs/vector_sb3.py; pays on many cores), or in processes.
 VEC_ENVS = ("dummy", "threaded", "subproc")
@@ -202,6 +211,7 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], s
     kwargs = {"start_method": "spawn"} if subproc else None
     cls = SubprocVecEnv if subproc else ThreadedVecEnv if vec_env == "threaded" else DummyVecEnv
     wrapper = wrapper_spec(env_wrapper)
+    env_kwargs = env_kwargs_for_vec_env(env_kwargs, "subproc" if subproc else vec_env)
     return make_vec_env(f"monorail_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         vec_env_cls=cls, vec_env_kwargs=kwargs,
                         wrapper_class=wrapper[0] if wrapper else None,

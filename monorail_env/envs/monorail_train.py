@@ -12,6 +12,7 @@ import dataclasses
 import math
 import os
 import textwrap
+import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -39,6 +40,7 @@ from ..sensors.accelerometers import ANGULAR, POINTS
 from .rendering import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, TrainRenderer
 from .settings import RESET_OPTIONS, EnvSettings
 from .step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action, fill_observation
+from .vector import _Worker, usable_cores
 
 #: Largest physics step the env accepts (s): the scenario schema's limit (the four-car model
 #: diverges at 1.5 ms, measured; 1.25 ms is the largest step the fast variant uses).
@@ -71,6 +73,11 @@ DAMPER_GROUPS = ("all", "lateral", "vertical")
 #: Reward terms, in the order they appear in ``info`` (their correctly rounded sum is the reward).
 REWARD_TERMS = ("reward_comfort_vertical", "reward_comfort_lateral", "reward_d2", "reward_energy",
                 "reward_termination")
+#: ``twin_thread=None`` steps the passive twin on a thread of its own from this many cars on: a
+#: single car's ten physics steps cost about what the thread's hand-off does (33-42 us on the
+#: reference VM), and stepping it so gained 1.02-1.05x where four cars gained 1.38-1.49x
+#: (``experiments/twin_thread_timing.py``).
+TWIN_THREAD_MIN_CARS = 2
 # What _step_begin leaves for _step_physics and _step_end: (action mode, damper command, divergence)
 _PendingStep = tuple[str, np.ndarray | None, SimulationDiverged | None]
 #: Per action mode, the ``info`` key of the step's command (force mode's N, the current's A, ...).
@@ -347,7 +354,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       new optional kwargs ``d2_excess_weight`` and ``observe_stabilizing_imbalance`` (off by default),
       and ``info["baseline_d2"]`` where a passive twin is stepped. 0.5.0: new optional kwarg
       ``d2_excess_power`` (default 1: the 0.4.0 term). 0.5.2: new optional kwarg ``info_level``
-      (default "full": the info as before).
+      (default "full": the info as before). 0.5.3: new optional kwarg ``twin_thread`` (the passive
+      twin stepped on a thread of its own beside the train; the same numbers bit for bit).
     * 0.3.0, every id: the tyre spins are integrated in the force kernel (``tyre_spin="kernel"``)
       instead of as 80 hinged MuJoCo bodies: the same physics (floor accelerations within 0.1 %,
       tyre, traction and coupler forces within 2 %, modes within 1 %: tests/physics/test_tyre_spin.py)
@@ -395,6 +403,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         observe_stabilizing_imbalance: bool = False,
         comfort_baseline: str = "none",
         info_level: str = "full",
+        twin_thread: bool | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 360,
@@ -442,6 +451,17 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if info_level not in INFO_LEVELS:
             raise ValueError(f"info_level = {info_level!r}: allowed values are {list(INFO_LEVELS)}")
         self.info_level = info_level
+        if twin_thread is not None and not isinstance(twin_thread, bool | np.bool_):
+            raise ValueError(f"twin_thread = {twin_thread!r}: expected True, False or None (on with two cores "
+                             "and two cars or more)")
+        #: Whether ``step`` runs the passive twin's physics on a thread of its own beside the train's
+        #: (MuJoCo and the force kernel hold no GIL), the same numbers bit for bit; None: where this
+        #: process has two cores or more and the train TWIN_THREAD_MIN_CARS cars. Vector envs that
+        #: step their envs on threads of their own (``envs.vector.TrainStepper``) turn it off when
+        #: they have two threads or more.
+        self.twin_thread = None if twin_thread is None else bool(twin_thread)
+        self._cores = usable_cores()
+        self._twin_worker: Any = None  # envs.vector._Worker, started on the first threaded step
         self._twin: TrainSimulator | None = None
         self._noise_std_pair = _noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = _noise_pair("sensor_bias_std", sensor_bias_std)
@@ -805,15 +825,48 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._step_count += 1
         self._pending = (mode, command, None)
 
-    def _step_physics(self) -> None:
-        """Advance the train (and its passive twin) by ``frame_skip`` physics steps."""
+    def _step_physics(self, twin_thread: bool | None = None) -> None:
+        """Advance the train (and its passive twin) by ``frame_skip`` physics steps; the twin on its own
+        thread meanwhile where ``twin_thread`` (None: ``self.twin_thread``) says so."""
         mode, command, _ = self._pending_step()
+        sim, twin = self._require_sim(), self._twin
+        if twin_thread is None:
+            twin_thread = self.twin_thread
+        if twin_thread is None:
+            twin_thread = self._cores >= 2 and sim.scenario.n_cars >= TWIN_THREAD_MIN_CARS
+        if twin is not None and twin_thread:
+            slot = self._twin_stepper().start(self._step_twin, [0])[0]
+            error = None
+            try:
+                sim.step(self.frame_skip)
+            except SimulationDiverged as exc:
+                error = exc
+            finally:  # the twin is done before anything else touches this env
+                try:
+                    slot.result()
+                except SimulationDiverged as exc:
+                    error = error or exc  # the train's first, as stepping them in turn reports it
+            if error is not None:
+                self._pending = (mode, command, error)
+            return
         try:
-            self._require_sim().step(self.frame_skip)
-            if self._twin is not None:
-                self._twin.step(self.frame_skip)
+            sim.step(self.frame_skip)
+            if twin is not None:
+                twin.step(self.frame_skip)
         except SimulationDiverged as exc:
             self._pending = (mode, command, exc)
+
+    def _step_twin(self, _index: int) -> None:
+        assert self._twin is not None
+        self._twin.step(self.frame_skip)
+
+    def _twin_stepper(self) -> Any:
+        """The twin's thread (``envs.vector._Worker``), started once and stopped with the env."""
+        if self._twin_worker is None:
+            worker = _Worker("monorail-env-twin")
+            weakref.finalize(self, worker.stop, False)  # a collected env's thread ends with it
+            self._twin_worker = worker
+        return self._twin_worker
 
     def _step_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Read the sensors, the reward terms and the episode's end."""
@@ -992,6 +1045,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._sim = None
         self._twin = None
         self._sim_key = None
+        if self._twin_worker is not None:
+            self._twin_worker.stop()
+            self._twin_worker = None
 
 
 MonorailTrainEnv.__doc__ = (MonorailTrainEnv.__doc__ or "").replace(

@@ -69,6 +69,8 @@ class EnvSettings:
     comfort_baseline: str = _setting("none", '"none" or "passive_twin": comfort measured against a passive twin')
     info_level: str = _setting("full", '"full": every per-step statistic in info; "minimal": the reward terms, '
                                "time_s and the episode's end only, for training loops that read no more")
+    twin_thread: bool | None = _setting(None, "step the passive twin on a second thread while the train steps "
+                                        "(the same numbers); None: with two cores or more and two cars or more")
     render_mode: str | None = _setting(None, 'None or "rgb_array" (MUJOCO_GL=egl or osmesa when headless)')
     width: int = _setting(640, "rendered frame width in pixels (at most 1280)")
     height: int = _setting(360, "rendered frame height in pixels (at most 720)")

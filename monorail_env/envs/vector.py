@@ -28,9 +28,17 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import concatenate, iterate
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the OS tells it, else every core)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def default_threads(num_envs: int) -> int:
-    """One thread per env (the calling thread counting as one), at most one per core."""
-    return max(1, min(num_envs, os.cpu_count() or 1))
+    """One thread per env (the calling thread counting as one), at most one per usable core."""
+    return max(1, min(num_envs, usable_cores()))
 
 
 class _Slot:
@@ -165,8 +173,11 @@ class TrainStepper:
             if not reset[i]:
                 env._step_begin(actions[i])
 
+        # with two threads or more the stepper keeps the cores busy itself: each env steps its twin in turn
+        twin_thread = None if self.num_threads == 1 else False
+
         def work(i: int):
-            return self.envs[i].reset() if reset[i] else self.envs[i]._step_physics()
+            return self.envs[i].reset() if reset[i] else self.envs[i]._step_physics(twin_thread)
 
         def finish(i: int, out: Any):
             return out if reset[i] else self.envs[i]._step_end()

@@ -15,6 +15,7 @@ import monorail_env  # noqa: F401
 from monorail_env.agents.train import (
     SB3Policy,
     _safe_eval,
+    env_kwargs_for_vec_env,
     load_hyperparams,
     tensorboard_log,
     train,
@@ -62,6 +63,15 @@ def test_the_learning_envs_build_the_minimal_info_unless_the_run_reads_more():
     assert "realised_damper_force" not in info and "d2" not in info
     assert "reward_comfort_vertical" in info and "time_s" in info
     env.close()
+
+
+def test_envs_in_processes_step_their_twin_in_turn_unless_told():
+    kwargs = {"n_cars": 2}
+    assert env_kwargs_for_vec_env(kwargs, "subproc") == {"n_cars": 2, "twin_thread": False}
+    assert env_kwargs_for_vec_env({"twin_thread": True}, "subproc") == {"twin_thread": True}
+    for vec_env in ("dummy", "threaded"):  # in one process the env (or the threaded stepper) decides
+        assert env_kwargs_for_vec_env(kwargs, vec_env) == kwargs
+    assert kwargs == {"n_cars": 2}
 
 
 def test_zoo_entries_load_and_strings_are_evaluated_safely():
