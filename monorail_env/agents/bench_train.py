@@ -93,12 +93,12 @@ def bench_train(env_id: str, n_envs: int = 4, timesteps: int = 8192, n_steps: in
 
 
 def main(argv: list[str] | None = None) -> int:
+    from ..envs.monorail_train import INFO_LEVELS
+
     parser = argparse.ArgumentParser(prog="monorail bench-train", description=__doc__.splitlines()[0].replace("``", ""))
     parser.add_argument("--id", default="MonorailTrain-v1", help="the monorail id")
     parser.add_argument("--timesteps", type=int, default=8192, help="timed env steps per run")
     parser.add_argument("--n-envs", type=int, default=4)
-    from ..envs.monorail_train import INFO_LEVELS
-
     parser.add_argument("--info-level", choices=INFO_LEVELS, default=None,
                         help="the monorail envs' info_level (default: what monorail train learns on)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")

@@ -456,12 +456,13 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                              "and two cars or more)")
         #: Whether ``step`` runs the passive twin's physics on a thread of its own beside the train's
         #: (MuJoCo and the force kernel hold no GIL), the same numbers bit for bit; None: where this
-        #: process has two cores or more and the train TWIN_THREAD_MIN_CARS cars. Vector envs that
+        #: process has two cores or more and the train at least TWIN_THREAD_MIN_CARS cars. Vector envs that
         #: step their envs on threads of their own (``envs.vector.TrainStepper``) turn it off when
         #: they have two threads or more.
         self.twin_thread = None if twin_thread is None else bool(twin_thread)
         self._cores = usable_cores()
         self._twin_worker: Any = None  # envs.vector._Worker, started on the first threaded step
+        self._twin_worker_finalizer: weakref.finalize | None = None
         self._twin: TrainSimulator | None = None
         self._noise_std_pair = _noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = _noise_pair("sensor_bias_std", sensor_bias_std)
@@ -864,7 +865,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         """The twin's thread (``envs.vector._Worker``), started once and stopped with the env."""
         if self._twin_worker is None:
             worker = _Worker("monorail-env-twin")
-            weakref.finalize(self, worker.stop, False)  # a collected env's thread ends with it
+            # a collected env's thread ends with it (close() stops it at once)
+            self._twin_worker_finalizer = weakref.finalize(self, worker.stop, False)
             self._twin_worker = worker
         return self._twin_worker
 
@@ -1047,7 +1049,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._sim_key = None
         if self._twin_worker is not None:
             self._twin_worker.stop()
-            self._twin_worker = None
+            if self._twin_worker_finalizer is not None:
+                self._twin_worker_finalizer.detach()
+            self._twin_worker = self._twin_worker_finalizer = None
 
 
 MonorailTrainEnv.__doc__ = (MonorailTrainEnv.__doc__ or "").replace(

@@ -5,6 +5,8 @@ thread ends with the env."""
 
 from __future__ import annotations
 
+import gc
+
 import numpy as np
 import pytest
 from env_helpers import make, rollout
@@ -104,3 +106,14 @@ def test_its_thread_ends_with_the_env_and_a_bad_value_is_refused():
     assert not thread.is_alive() and env._twin_worker is None
     with pytest.raises(ValueError, match=r"twin_thread = 'yes': expected True, False or None"):
         make("MonorailTrain-v1", twin_thread="yes")
+
+
+def test_a_collected_env_takes_its_thread_with_it():
+    env = make("MonorailTrain-v1", twin_thread=True, **KW)
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, np.float32))
+    thread = env._twin_worker._thread
+    del env
+    gc.collect()
+    thread.join(timeout=5)
+    assert not thread.is_alive()
