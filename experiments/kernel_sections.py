@@ -18,9 +18,8 @@ import time
 
 import numba as nb
 
-from monorail_env.config import load_scenario
+from monorail_env.bench import bench_simulator
 from monorail_env.physics import kernel as K
-from monorail_env.physics.simulator import TrainSimulator
 
 
 @nb.njit(fastmath=True, error_model="numpy")
@@ -81,11 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--calls", type=int, default=2000)
     args = parser.parse_args(argv)
-    scenario = load_scenario(overrides={"n_cars": 4, "speed_kmh": 80.0, "sim_dt_s": 0.001,
-                                        "irregularity": {"track_class": "A"}})
-    sim = TrainSimulator(scenario)
-    sim.step(300)
-    arrays = tuple(sim._arrays[name] for name, _, _ in K.KERNEL_ARRAYS)
+    arrays = bench_simulator(warm_steps=300).kernel_arrays()
     for fn in SECTIONS.values():
         fn(2, arrays)  # compile
     samples: dict[str, list[float]] = {name: [] for name in SECTIONS}

@@ -18,8 +18,8 @@ import argparse
 import statistics
 import time
 
-from monorail_env.bench import _timed
-from monorail_env.config import load_scenario, load_vehicle
+from monorail_env.bench import _timed, bench_scenario, bench_simulator
+from monorail_env.config import load_vehicle
 from monorail_env.physics import kernel as K
 from monorail_env.physics.simulator import TrainSimulator
 
@@ -62,13 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("repeats", "calls"):
         if getattr(args, name) < 1:
             parser.error(f"--{name} = {getattr(args, name)}: must be >= 1")
-    scenario = load_scenario(overrides={"n_cars": 4, "speed_kmh": 80.0, "sim_dt_s": 0.001,
-                                        "irregularity": {"track_class": "A"}})
     if args.coupler_variants:
-        return _coupler_variants(scenario, args.repeats, args.calls)
-    sim = TrainSimulator(scenario)
-    sim.step(300)
-    arrays = [sim._arrays[name] for name, _, _ in K.KERNEL_ARRAYS]
+        return _coupler_variants(bench_scenario(), args.repeats, args.calls)
+    sim = bench_simulator(warm_steps=300)
+    arrays = list(sim.kernel_arrays())
     K.compute_forces(*arrays)
     settings = {"": sim.gp[K.GP_SENSORS_ON]}
     if args.sensors:

@@ -25,7 +25,7 @@ import time
 import numba as nb
 import numpy as np
 
-from monorail_env.config import load_scenario
+from monorail_env.bench import bench_simulator
 from monorail_env.physics import kernel as K
 from monorail_env.physics.kernel import (
     BI_BODY,
@@ -459,10 +459,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--calls", type=int, default=2000)
     args = parser.parse_args(argv)
-    scenario = load_scenario(overrides={"n_cars": 4, "speed_kmh": 80.0, "sim_dt_s": 0.001,
-                                        "irregularity": {"track_class": "A"}})
-    sim = TrainSimulator(scenario)
-    sim.step(300)
+    sim = bench_simulator(warm_steps=300)
     t = sim.tables
     tw = np.zeros(tyre_work_size(t.tyre_i[:, K.TI_BOGIE], len(t.bogie_names)))
     base_out, base_wrench = sim._arrays["tyre_out"].copy(), sim._arrays["wrench"]

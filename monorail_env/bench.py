@@ -22,7 +22,7 @@ from typing import Any
 
 import mujoco
 
-from .config import load_scenario
+from .config import ScenarioConfig, load_scenario
 from .physics import callback
 from .physics.simulator import TrainSimulator
 
@@ -52,11 +52,28 @@ def hardware() -> dict[str, object]:
             "mujoco": mujoco.__version__}
 
 
+#: The benchmarks' fixed state: the train at this speed on the class A beam, after these steps.
+BENCH_SPEED_KMH, BENCH_TRACK_CLASS, BENCH_WARM_STEPS = 80.0, "A", 200
+
+
+def bench_scenario(n_cars: int = 4, tyre_spin: str = "kernel", sim_dt_s: float = 0.001) -> ScenarioConfig:
+    """The scenario every timing here and in experiments/ runs: ``n_cars`` at BENCH_SPEED_KMH on the
+    class BENCH_TRACK_CLASS beam."""
+    return load_scenario(overrides={"n_cars": n_cars, "speed_kmh": BENCH_SPEED_KMH, "sim_dt_s": sim_dt_s,
+                                    "irregularity": {"track_class": BENCH_TRACK_CLASS}, "tyre_spin": tyre_spin})
+
+
+def bench_simulator(n_cars: int = 4, tyre_spin: str = "kernel", sim_dt_s: float = 0.001,
+                    warm_steps: int = BENCH_WARM_STEPS) -> TrainSimulator:
+    """``bench_scenario``'s train after ``warm_steps`` physics steps (springs loaded, caches warm): the
+    state the timings start from."""
+    sim = TrainSimulator(bench_scenario(n_cars, tyre_spin, sim_dt_s))
+    sim.step(warm_steps)
+    return sim
+
+
 def _prepare(n_cars: int, tyre_spin: str, sim_dt_s: float) -> tuple[TrainSimulator, mujoco.MjData]:
-    scenario = load_scenario(overrides={"n_cars": n_cars, "speed_kmh": 80.0, "sim_dt_s": sim_dt_s,
-                                        "irregularity": {"track_class": "A"}, "tyre_spin": tyre_spin})
-    sim = TrainSimulator(scenario)
-    sim.step(200)  # warm caches
+    sim = bench_simulator(n_cars, tyre_spin, sim_dt_s)
     bare = mujoco.MjData(sim.model)
     bare.qpos[:] = sim.data.qpos
     bare.qvel[:] = sim.data.qvel
@@ -97,7 +114,7 @@ def bench_models(specs: list[tuple[int, str]], steps: int = DEFAULT_STEPS, repea
                 full[i].append(_timed(sim.step, steps))
     out = []
     for (n_cars, spin), (sim, _), f, b in zip(specs, prepared, full, floor, strict=True):
-        name = "single_car" if n_cars == 1 else f"train_{n_cars}_cars"
+        name = model_name(n_cars)
         us = statistics.median(f) * 1e6
         out.append({
             "name": name, "tyre_spin": spin, "n_cars": n_cars, "dof": sim.dof, "bodies": sim.model.nbody - 1,
@@ -107,6 +124,23 @@ def bench_models(specs: list[tuple[int, str]], steps: int = DEFAULT_STEPS, repea
             "samples_us": [x * 1e6 for x in f], "floor_samples_us": [x * 1e6 for x in b],
         })
     return out
+
+
+def model_name(n_cars: int) -> str:
+    """The name ``bench_models`` gives a train of ``n_cars`` ("single_car", "train_4_cars")."""
+    return "single_car" if n_cars == 1 else f"train_{n_cars}_cars"
+
+
+def kernel_vs_hinged(models: list[dict[str, Any]], n_cars: int) -> dict[str, float]:
+    """From ``bench_models``' results for both formulations of ``n_cars``: the kernel-spin step over
+    the hinged one (the median of the per-repeat ratios) and over the skeleton's bare mj_step."""
+    pair = {m["tyre_spin"]: m for m in models if m["n_cars"] == n_cars}
+    if set(pair) != {"mujoco", "kernel"}:
+        raise ValueError(f"n_cars = {n_cars}: bench_models' results hold no kernel and mujoco pair for it")
+    kernel, hinge = pair["kernel"], pair["mujoco"]
+    return {"step_ratio": statistics.median(k / h for k, h in zip(kernel["samples_us"], hinge["samples_us"],
+                                                                   strict=True)),
+            "kernel_step_over_skeleton_bare_step": kernel["ratio_to_floor"]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,14 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) < 1:
             parser.error(f"--{name} = {getattr(args, name)}: must be >= 1")
     models = bench_models([(n, f) for n in args.cars for f in ("mujoco", "kernel")], args.steps, args.repeats)
-    result: dict[str, Any] = {"models": models, "hardware": hardware(), "threads": 1, "kernel_vs_mujoco": {}}
-    for n in args.cars:
-        hinge, kernel = (m for m in models if m["n_cars"] == n)
-        result["kernel_vs_mujoco"][hinge["name"]] = {
-            "step_ratio": statistics.median(k / h for k, h in zip(kernel["samples_us"], hinge["samples_us"],
-                                                                   strict=True)),
-            "kernel_step_over_skeleton_bare_step": kernel["ratio_to_floor"],
-        }
+    result: dict[str, Any] = {"models": models, "hardware": hardware(), "threads": 1,
+                              "kernel_vs_mujoco": {model_name(n): kernel_vs_hinged(models, n) for n in args.cars}}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0

@@ -17,6 +17,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("monorail_env.bench", "time one physics step of the single car and the four-car train"),
     "bench-env": ("monorail_env.envs.bench", "env steps/s of every id beside Gymnasium's HalfCheetah-v5"),
     "bench-train": ("monorail_env.agents.bench_train", "SB3 PPO steps/s on a monorail id beside HalfCheetah-v5"),
+    "bench-floors": ("monorail_env.bench_floors", "the throughput floors (step, env, vector env, PPO) in one run"),
     "train": ("monorail_env.agents.train", "train PPO or SAC (SB3) on an env id with the zoo-format hyperparameters"),
     "evaluate": ("monorail_env.agents.evaluate", "controllers against passive on held-out seeds: CSV, Markdown, plots"),
     "tune": ("monorail_env.agents.tune", "grid-search a classical semi-active law's gains on one scenario"),

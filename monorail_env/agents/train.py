@@ -167,6 +167,13 @@ def training_env_kwargs(env_kwargs: dict[str, Any], per_car: Any, lagrangian: bo
     return {**env_kwargs, "info_level": TRAINING_INFO_LEVEL}
 
 
+def _default_info_level() -> str:
+    """The env's own ``info_level`` default (``envs.settings.EnvSettings``), where a run sets none."""
+    from ..envs.settings import EnvSettings
+
+    return EnvSettings().info_level
+
+
 def env_kwargs_for_vec_env(env_kwargs: dict[str, Any], vec_env: str) -> dict[str, Any]:
     """``env_kwargs`` for envs stepped by ``vec_env``: in processes ("subproc", one per env) each env
     steps its passive twin in turn (``twin_thread=False``: the processes already take the cores),
@@ -505,7 +512,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
         info = {
             "algo": algo, "env_id": env_id, "timesteps": total, "seed": seed, "n_envs": n,
             "wall_time_s": wall, "steps_per_s": total / wall, "command": " ".join(sys.argv),
-            "training_info_level": learn_kwargs.get("info_level", "full"),
+            "training_info_level": learn_kwargs.get("info_level", _default_info_level()),
             "resumed_from": resume_from[0].name if resume_from is not None else None,
             **_summaries(lagrangian),
             "hyperparams": {k: (str(v) if not isinstance(v, int | float | str | bool | type(None)) else v)

@@ -175,14 +175,16 @@ def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int
 
 
 def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: int = 0,
-                 rounds: int = DEFAULT_ROUNDS, **monorail_kwargs: Any) -> dict[str, Any]:
+                 rounds: int = DEFAULT_ROUNDS, num_threads: int | None = None,
+                 **monorail_kwargs: Any) -> dict[str, Any]:
     """Env steps/s (summed over the trains) of ``num_envs`` trains in the threaded vector env, and of a
     one-env vector of the same id (the same overheads), each train ``steps`` steps with its autoresets
     (the settling of a new episode included, as in training); and ``num_envs`` bare simulators of
     the same scenario, without an env around them, one alone and all on the vector env's threads
     (``_physics_ceiling``): the machine's own ceiling in this run. The
     three take turns over ``rounds`` rounds, and each ratio is the median of the rounds' ratios
-    (a shared VM's speed, and what its cores give in parallel, drift within a minute)."""
+    (a shared VM's speed, and what its cores give in parallel, drift within a minute).
+    ``num_threads``: the vector env's threads (default: one per train, at most one per core)."""
     from ..physics.simulator import TrainSimulator
     from .vector import make_threaded_vector_env
 
@@ -191,7 +193,8 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
     blocks = _round_sizes(steps, rounds)
     name = env_id.split(":")[-1]
     kwargs = __import__("monorail_env.envs", fromlist=["ENV_SPECS"]).ENV_SPECS[name]
-    venvs = {n: make_threaded_vector_env(num_envs=n, **kwargs, **monorail_kwargs) for n in (1, num_envs)}
+    venvs = {n: make_threaded_vector_env(num_envs=n, num_threads=None if n == 1 else num_threads, **kwargs,
+                                         **monorail_kwargs) for n in (1, num_envs)}
     for venv in venvs.values():
         venv.action_space.seed(seed)
         venv.reset(seed=seed)

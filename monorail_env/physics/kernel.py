@@ -294,12 +294,13 @@ def _slip_forces(kappa, tan_alpha, fn, c_kappa, c_alpha, mu):
     fl = c_kappa * kappa
     fs = -c_alpha * alpha
     f_lim = mu * fn
-    f_t = math.sqrt(fl * fl + fs * fs)
-    ratio = f_t / f_lim
-    if ratio > 0.2:
+    # r^2 = (|F| / limit)^2 without the square root: the series below needs only r^2, and a tyre's
+    # critical path is its latency (the square root and the division after it were 7 % of the loop)
+    r2 = (fl * fl + fs * fs) / (f_lim * f_lim)
+    if r2 > 0.04:  # r > 0.2
+        ratio = math.sqrt(r2)
         scale = math.tanh(ratio) / ratio
     else:  # series of tanh(r)/r, error below 1e-7
-        r2 = ratio * ratio
         scale = 1.0 - r2 * (1.0 / 3.0 - r2 * (2.0 / 15.0 - r2 * (17.0 / 315.0)))
     return fl * scale, fs * scale, scale
 

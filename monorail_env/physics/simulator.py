@@ -135,6 +135,12 @@ class TrainSimulator:
         self.time_s = 0.0
         self.reset(seed=sc.seed)
 
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """The force kernel's arrays in ``kernel.compute_forces``' argument order (the live buffers,
+        not copies): for calling the kernel outside ``mj_step``, as the tests and the timing
+        experiments do, after ``mj_kinematics`` and ``mj_comPos`` where the pose changed."""
+        return tuple(self._arrays[name] for name, _, _ in K.KERNEL_ARRAYS)
+
     def _sensor_table(self) -> np.ndarray:
         """The kernel's ``sens_points``: each floor point (body frame), and with a flexible car body
         the body it is on and its dof address (kernel.SP_*)."""

@@ -85,6 +85,7 @@ def test_vector_bench_takes_turns_and_reports_the_ceiling_beside_the_speedup():
     assert v["fraction_of_ceiling"] == pytest.approx(v["speedup"] / v["physics_ceiling"])
     with pytest.raises(ValueError, match="rounds = 7: must be in 1..steps"):
         bench_vector("MonorailSingleCar-v0", num_envs=2, steps=6, rounds=7)
+    assert bench_vector("MonorailSingleCar-v0", num_envs=3, steps=2, rounds=1, num_threads=1)["threads"] == 1
 
 
 def test_info_level_reaches_the_monorail_ids(capsys, monkeypatch):

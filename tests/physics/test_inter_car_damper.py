@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from physics_helpers import make_sim
 
-from monorail_env.physics import callback
 from monorail_env.physics import kernel as K
 
 C_NSPM, Y_M, H_M = 2.0e5, 1.15, 1.2
@@ -24,7 +23,7 @@ def _evaluate(sim) -> np.ndarray:
     """One kernel evaluation at the current qpos/qvel; returns the accumulated world wrenches."""
     mujoco.mj_kinematics(sim.model, sim.data)
     mujoco.mj_comPos(sim.model, sim.data)
-    K.compute_forces(*[sim._arrays[n] for n in callback.ARRAY_ORDER])
+    K.compute_forces(*sim.kernel_arrays())
     return sim._arrays["wrench"].copy()
 
 

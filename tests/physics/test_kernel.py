@@ -96,7 +96,7 @@ def test_callback_trajectory_equals_python_loop_trajectory():
     d.qpos[:], d.qvel[:] = qpos0, qvel0
     d.time = 0.0
     sim.scratch[:], sim.outputs["car_out"][:], sim.outputs["tyre_out"][:] = scratch0, car0, tyre0  # spins too
-    args = [sim._arrays[n] for n in callback.ARRAY_ORDER]
+    args = list(sim.kernel_arrays())
     mujoco.set_mjcb_control(None)
     try:
         for _ in range(400):

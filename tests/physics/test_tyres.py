@@ -12,14 +12,13 @@ import pytest
 from physics_helpers import make_sim
 
 from monorail_env.config import load_vehicle
-from monorail_env.physics import callback
 from monorail_env.physics import kernel as K
 
 
 def _forces(sim):
     mujoco.mj_kinematics(sim.model, sim.data)
     mujoco.mj_comPos(sim.model, sim.data)
-    K.compute_forces(*[sim._arrays[n] for n in callback.ARRAY_ORDER])
+    K.compute_forces(*sim.kernel_arrays())
     return sim.outputs["tyre_out"].copy()
 
 
@@ -104,3 +103,19 @@ def test_radial_force_is_spring_plus_damper_and_never_pulls():
     assert out[left, K.TO_RADIAL] == 0.0
     assert out[left, K.TO_DEFLECTION] < 0.0
     assert np.all(out[:, K.TO_RADIAL] >= 0.0)
+
+
+@pytest.mark.parametrize("ratio", [1e-4, 0.05, 0.15, 0.1999, 0.2001, 0.3, 0.6, 1.5, 4.0])
+def test_friction_saturation_is_tanh_of_the_force_ratio_on_both_sides_of_the_series_switch(ratio):
+    """_slip_forces switches from tanh(r)/r to its series at r = 0.2 (it compares r^2 with 0.04):
+    either side gives the closed form to 1e-7, along any direction of the slip."""
+    fn, mu, c_kappa, c_alpha = 2.0e4, 0.7, 3.0e5, 2.0e5
+    for angle in (0.0, 0.7, 2.0, 4.0):
+        kappa = ratio * mu * fn * math.cos(angle) / c_kappa  # unsaturated force ratio * limit along angle
+        alpha = -ratio * mu * fn * math.sin(angle) / c_alpha
+        tan_alpha = math.tan(alpha)
+        fl, fs, scale = K._slip_forces(kappa, tan_alpha, fn, c_kappa, c_alpha, mu)
+        expected_fl, expected_fs = _saturated(c_kappa * kappa, -c_alpha * alpha, mu * fn)
+        assert scale == pytest.approx(math.tanh(ratio) / ratio, rel=1e-7)
+        assert fl == pytest.approx(expected_fl, rel=1e-7, abs=1e-9 * mu * fn)
+        assert fs == pytest.approx(expected_fs, rel=1e-7, abs=1e-9 * mu * fn)
