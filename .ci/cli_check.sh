@@ -16,6 +16,8 @@ need metrics/summary.csv metrics/summary.md
 run bench --cars 1 --steps 200 --repeats 1
 run bench-env --ids MonorailSingleCar-v0 --steps 50
 run bench-train --id MonorailSingleCar-v1 --timesteps 512 --n-envs 1
+run bench-floors --quick --out floors
+need floors/floors.md floors/floors.json
 run train --algo ppo --env MonorailSingleCar-v1 --timesteps 256 --n-envs 1 --eval-freq 128 --eval-episodes 1 \
     --save-freq 256 --out train --no-progress
 need train/model.zip train/learning_curve.csv train/train_info.json

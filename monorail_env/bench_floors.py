@@ -1,7 +1,7 @@
 """``monorail bench-floors``: the throughput floors (issue 13) measured in one run, each against its floor.
 
 It runs, one after the other in one process, what ``monorail bench``, ``monorail bench-env``
-(with ``--vector 2``) and ``monorail bench-train`` run, and reports each figure beside its floor:
+(with ``--vector``) and ``monorail bench-train`` run, and reports each figure beside its floor:
 
 - the four-car step against the hinged formulation's (``tyre_spin="mujoco"``), and against the bare
   ``mj_step`` of the 16-body skeleton;
@@ -13,8 +13,8 @@ It runs, one after the other in one process, what ``monorail bench``, ``monorail
 
 Each figure is a median of ratios taken within rounds that take turns, so a machine whose speed
 drifts slows both sides alike (docs/scaling.md); ``--runs N`` measures everything N times in a
-row, a column each, and counts in how many runs each floor was met (on a shared VM the figures
-move by a tenth or more between runs). The table goes to the screen and, written whole, to
+row, a column each, and counts in how many runs each floor was met (on the shared 2-vCPU VM the
+figures moved by a quarter to a third between runs minutes apart). The table goes to the screen and, written whole, to
 ``floors.md`` and ``floors.json`` in ``--out``. ``--quick`` runs every stage at a small size (a
 smoke run: its figures are noisy).
 """
@@ -61,9 +61,20 @@ FLOORS = (
     Floor("ppo_vs_reference", "SB3 PPO steps/s (4 envs) / on HalfCheetah-v5", ">=", 0.5),
 )
 
-#: Sizes of each stage: (physics steps per repeat, repeats), env steps, vector env steps, PPO steps.
-SIZES = {"full": {"bench": (4000, 7), "env_steps": 5000, "vector_steps": 3000, "ppo_steps": 16384},
-         "quick": {"bench": (200, 2), "env_steps": 200, "vector_steps": 100, "ppo_steps": 2048}}
+@dataclasses.dataclass(frozen=True)
+class StageSizes:
+    """How much each stage runs: physics steps per repeat and repeats (``bench``), env steps per id
+    (``bench-env``), steps per train (the vector env), PPO env steps (``bench-train``)."""
+
+    bench_steps: int
+    bench_repeats: int
+    env_steps: int
+    vector_steps: int
+    ppo_steps: int
+
+
+#: The full run's sizes, and ``--quick``'s.
+SIZES = {"full": StageSizes(4000, 7, 5000, 3000, 16384), "quick": StageSizes(200, 2, 200, 100, 2048)}
 
 
 def measure(env_id: str = DEFAULT_ID, quick: bool = False,
@@ -77,16 +88,15 @@ def measure(env_id: str = DEFAULT_ID, quick: bool = False,
     say = progress or (lambda _text: None)
     t0 = time.perf_counter()
     say("the four-car physics step, both tyre-spin formulations (monorail bench)")
-    steps, repeats = size["bench"]
-    models = bench_models([(4, "mujoco"), (4, "kernel")], steps, repeats)
+    models = bench_models([(4, "mujoco"), (4, "kernel")], size.bench_steps, size.bench_repeats)
     step = kernel_vs_hinged(models, 4)
     say(f"{env_id} and {REFERENCE_ID}, env steps in turn (monorail bench-env)")
-    envs = bench_envs([env_id, REFERENCE_ID], size["env_steps"], rounds=5)
+    envs = bench_envs([env_id, REFERENCE_ID], size.env_steps, rounds=5)
     mine, ref = envs
     say(f"{env_id}, {VECTOR_TRAINS} trains on {VECTOR_THREADS} threads against one (monorail bench-env --vector)")
-    vector = bench_vector(env_id, VECTOR_TRAINS, size["vector_steps"], rounds=5, num_threads=VECTOR_THREADS)
+    vector = bench_vector(env_id, VECTOR_TRAINS, size.vector_steps, rounds=5, num_threads=VECTOR_THREADS)
     say(f"SB3 PPO on {env_id} and {REFERENCE_ID} (monorail bench-train)")
-    ppo = bench_train(env_id, n_envs=4, timesteps=size["ppo_steps"])
+    ppo = bench_train(env_id, n_envs=4, timesteps=size.ppo_steps)
     values = {
         "step_vs_hinged": step["step_ratio"],
         "step_vs_skeleton": step["kernel_step_over_skeleton_bare_step"],
