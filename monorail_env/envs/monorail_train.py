@@ -37,9 +37,10 @@ from ..physics.assembly import TYRE_SPIN_FORMULATIONS
 from ..physics.readout import all_finite
 from ..physics.simulator import START_MARGIN_M, SimulationDiverged, TrainSimulator
 from ..sensors.accelerometers import ANGULAR, POINTS
+from ..vehicle.layout import GRAVITY_MPS2
 from .rendering import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, TrainRenderer
 from .settings import RESET_OPTIONS, EnvSettings
-from .step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action, fill_observation
+from .step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action, end_of_step, fill_observation
 from .vector import _Worker, usable_cores
 
 #: Largest physics step the env accepts (s): the scenario schema's limit (the four-car model
@@ -541,6 +542,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def _apply_config(self, cfg: dict[str, Any]) -> None:
         """Build (or reuse) the simulator for ``cfg`` and set up the spaces and index tables."""
+        self._end_args: tuple[tuple[Any, ...], tuple[Any, ...]] | None = None  # names arrays rebuilt here
         scenario = self._scenario(cfg)
         key = (cfg["n_cars"], cfg["load_case"], os.fspath(cfg["track"]), cfg["sim_dt"], cfg["tyre_spin"],
                scenario.irregularity.sample_spacing_m, cfg["vehicle"], repr(cfg["vehicle_overrides"]),
@@ -717,6 +719,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._diverged = False
         self._ended: str | None = None  # why the episode ended, until the next reset()
         self._pending: _PendingStep | None = None  # between _step_begin and _step_end
+        self._end_args = None  # end_of_step's arguments: they name the arrays below
         self._ms_sum = np.zeros((n_cars, len(POINTS), 2))
         self._ms_steps = 0
         self._d1_max = np.zeros(n_cars)
@@ -880,33 +883,36 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         try:
             if error is not None:
                 raise error
-            ms = sim.take_weighted_acceleration_ms()
             if self._twin is not None:
                 ms_base = self._twin.take_weighted_acceleration_ms()
-            obs = self._observe()
-            if not all_finite(ms.reshape(-1), obs):
+            ms = np.empty(self._ms_sum.shape)
+            head, tail = self._end_args or self._end_of_step_args()
+            finite, worst_bogie, sum_vertical, sum_lateral, power_sum, speed = end_of_step(
+                *head, ms, ms if ms_base is None else ms_base, ms_base is not None, *tail)
+            if finite and self._add_sensor_noise():
+                finite = all_finite(ms.reshape(-1), self._obs)
+            if not finite:
                 raise SimulationDiverged(f"a sensor reading became non-finite at t = {sim.time_s:.4f} s")
+            obs = self._obs.copy()
         except SimulationDiverged as exc:
             return self._diverged_step(str(exc), steps_left)
-        worst_bogie = self._update_safety()
         d2_twin_worst = self._update_twin_safety() if self._twin is not None else None
-        self._ms_sum += ms
         self._ms_steps += 1
-        power = sim.damper_power_W[self._ctrl_idx]
         ends = self._episode_end(worst_bogie)
         terminated = "termination_reason" in ends
         truncated = "truncation_reason" in ends
-        reward, terms = self._get_rew(ms, ms_base, float(self._d2_b[worst_bogie]), d2_twin_worst, power, terminated,
-                                      steps_left)
+        reward, terms = self._get_rew(sum_vertical, sum_lateral, ms.shape[0] * ms.shape[1],
+                                      float(self._d2_b[worst_bogie]), d2_twin_worst, power_sum, len(self._ctrl_idx),
+                                      terminated, steps_left)
         if self.info_level == "minimal":
             info = {**terms, **ends, "time_s": sim.time_s}
             if terminated or truncated:
                 info["episode_summary"] = self._episode_summary()
                 self._ended = ends.get("termination_reason") or ends.get("truncation_reason")
             return obs, reward, terminated, truncated, info
-        info = {**terms, **ends, "time_s": sim.time_s, **self._motion(), "d1": self._d1.copy(), "d2": self._d2.copy(),
-                "realised_damper_force": sim.damper_force_N[self._ctrl_idx], "damper_power": power,
-                "weighted_acceleration_ms": ms}
+        info = {**terms, **ends, "time_s": sim.time_s, **self._motion(speed), "d1": self._d1.copy(),
+                "d2": self._d2.copy(), "realised_damper_force": sim.damper_force_N[self._ctrl_idx],
+                "damper_power": sim.damper_power_W[self._ctrl_idx], "weighted_acceleration_ms": ms}
         if ms_base is not None:
             info["baseline_weighted_acceleration_ms"] = ms_base
             info["baseline_d2"] = self._twin_d2.copy()
@@ -919,23 +925,38 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             self._ended = ends.get("termination_reason") or ends.get("truncation_reason")
         return obs, reward, terminated, truncated, info
 
-    def _get_rew(self, ms: np.ndarray, ms_base: np.ndarray | None, d2_worst: float, d2_twin_worst: float | None,
-                 power: np.ndarray, terminated: bool, steps_left: int) -> tuple[float, dict[str, float]]:
-        """The reward and its terms (the class docstring's Rewards section): ``ms`` the controlled
-        train's weighted mean squares (cars, points, [vertical, lateral]), ``ms_base`` the passive
-        twin's (or None), ``d2_worst`` the largest bogie D2 now (``d2_twin_worst`` the twin's, or None),
-        ``power`` the controlled dampers' (W)."""
-        excess = ms if ms_base is None else ms - ms_base
-        n_channels = excess.shape[0] * excess.shape[1]
+    def _end_of_step_args(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+        """``end_of_step``'s arguments before and after (ms, ms_base, has_base): views of the
+        simulator's arrays and the episode's, which stay the same objects until the next reset
+        (``_reset_episode_state`` and ``_apply_config`` drop them), so a step reads no attributes."""
+        sim = self._require_sim()
+        d, t = sim.data, sim.tables
+        head = (self._obs, self._obs_starts, d.xmat, d.qvel, d.qacc, t.car_i, sim._floor_points, t.floor_point_i,
+                sim.sim_dt_s, GRAVITY_MPS2, sim._lin, sim._ang, sim.weighted_acc_accum)
+        work = np.empty(max(self._ms_sum.shape[0] * self._ms_sum.shape[1], len(self._ctrl_idx), 1))
+        tail = (self._ms_sum, sim.outputs["damp_out"], self._ctrl_idx, self._action, sim.car_body_dofs,
+                sim.outputs["car_out"], sim.tyre_radial_force_N, self._run_l, self._run_r, self._stab_l, self._stab_r,
+                self._d1_b, self._d2_b, self._d1, self._d2, self._d1_max, self._d2_max, work)
+        self._end_args = (head, tail)
+        return head, tail
+
+    def _get_rew(self, sum_vertical: float, sum_lateral: float, n_channels: int, d2_worst: float,
+                 d2_twin_worst: float | None, power_sum: float, n_dampers: int, terminated: bool,
+                 steps_left: int) -> tuple[float, dict[str, float]]:
+        """The reward and its terms (the class docstring's Rewards section): ``sum_vertical`` and
+        ``sum_lateral`` the sums over the ``n_channels`` floor points of the controlled train's
+        weighted mean squares, less the passive twin's where it has one, ``d2_worst`` the largest
+        bogie D2 now (``d2_twin_worst`` the twin's, or None), ``power_sum`` the ``n_dampers``
+        controlled dampers' power (W)."""
         terms = {
-            "reward_comfort_vertical": -self.comfort_weight_vertical * (float(excess[:, :, 0].sum()) / n_channels)
+            "reward_comfort_vertical": -self.comfort_weight_vertical * (sum_vertical / n_channels)
             / REFERENCE_WEIGHTED_MS,
-            "reward_comfort_lateral": -self.comfort_weight_lateral * (float(excess[:, :, 1].sum()) / n_channels)
+            "reward_comfort_lateral": -self.comfort_weight_lateral * (sum_lateral / n_channels)
             / REFERENCE_WEIGHTED_MS,
             "reward_d2": -self.d2_weight * d2_penalty(d2_worst, self.d2_threshold)
             - (self.d2_excess_weight * float(d2_excess(d2_worst, d2_twin_worst, self.d2_excess_power))
                if d2_twin_worst is not None else 0.0),
-            "reward_energy": -self.energy_weight * float(power.sum()) / (len(power) * REFERENCE_DAMPER_POWER_W),
+            "reward_energy": -self.energy_weight * power_sum / (n_dampers * REFERENCE_DAMPER_POWER_W),
             "reward_termination": -self.termination_penalty * steps_left if terminated else 0.0,
         }
         return math.fsum(terms.values()), terms
@@ -985,12 +1006,16 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                          self._twin_d2_max)
         return float(self._twin_d2_b[b])
 
-    def _motion(self) -> dict[str, float]:
+    def _motion(self, speed_mps: float | None = None) -> dict[str, float]:
+        """The head car's position and the mean car speed (``speed_mps`` where the caller has it)."""
         sim = self._require_sim()
-        speed = sim.car_speed_mps
-        return {"head_position_m": float(sim.car_position_m[0]), "speed_mps": float(speed.sum()) / len(speed)}
+        if speed_mps is None:
+            speed = sim.car_speed_mps
+            speed_mps = float(speed.sum()) / len(speed)
+        return {"head_position_m": float(sim.car_position_m[0]), "speed_mps": speed_mps}
 
     def _observe(self) -> np.ndarray:
+        """The observation now (reset's; a step's comes from ``end_of_step``, the same blocks)."""
         sim = self._require_sim()
         lin, ang = sim.measure_accelerations()
         obs = self._obs
@@ -1000,12 +1025,19 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                          sim.tyre_radial_force_N, self._stab_l, self._stab_r)
         if self.observe_speed:  # numpy's mean: its pairwise sum's order of additions
             obs[self.observation_structure["speed"]] = sim.car_speed_mps.mean()
+        self._add_sensor_noise()
+        return obs.copy()
+
+    def _add_sensor_noise(self) -> bool:
+        """Add the accelerometers' bias and noise to ``self._obs``; whether there was any."""
         n_acc = self._n_acc
         if self._noisy:
-            obs[:n_acc] += self._bias + self._noise_std * self.np_random.standard_normal(n_acc)
+            self._obs[:n_acc] += self._bias + self._noise_std * self.np_random.standard_normal(n_acc)
         elif self._bias_std_pair != (0.0, 0.0):
-            obs[:n_acc] += self._bias
-        return obs.copy()
+            self._obs[:n_acc] += self._bias
+        else:
+            return False
+        return True
 
     def _episode_summary(self) -> dict[str, list[float]]:
         """Per car, head first: filter-form Sperling (worst floor point), D1 and D2 maxima."""

@@ -52,23 +52,26 @@ def test_action_clip_is_numpys_clip_and_refuses_non_finite_values():
 
 
 def _numpy_observation(env) -> np.ndarray:
-    """0.5.1's ``_observe``: one numpy expression per block (noise off)."""
+    """0.5.1's ``_observe``: one numpy expression per block (noise off), for the blocks the env has."""
     sim = env._sim
     lin, ang = sim.measure_accelerations()
-    s = env.observation_structure
-    obs = np.zeros_like(env._obs)
-    obs[s["floor_acceleration"]] = lin[:, :, 2:0:-1].ravel()
-    obs[s["angular_acceleration"]] = ang.ravel()
-    obs[s["damper_velocity"]] = sim.damper_velocity_mps[env._ctrl_idx]
-    obs[s["damper_stroke"]] = sim.damper_stroke_m[env._ctrl_idx]
-    obs[s["previous_action"]] = env._action
-    obs[s["speed"]] = sim.car_speed_mps.mean()
-    obs[s["floor_velocity_estimate"]] = sim.floor_velocity_estimate().ravel()
-    obs[s["angular_velocity"]] = sim.car_body_angular_velocity().ravel()
     radial = sim.tyre_radial_force_N
     left, right = np.maximum(radial[env._stab_l], 0.0), np.maximum(radial[env._stab_r], 0.0)
     total = left + right
-    obs[s["stabilizing_imbalance"]] = np.divide(left - right, total, out=np.zeros_like(total), where=total > 0.0)
+    blocks = {
+        "floor_acceleration": lambda: lin[:, :, 2:0:-1].ravel(),
+        "angular_acceleration": lambda: ang.ravel(),
+        "damper_velocity": lambda: sim.damper_velocity_mps[env._ctrl_idx],
+        "damper_stroke": lambda: sim.damper_stroke_m[env._ctrl_idx],
+        "previous_action": lambda: env._action,
+        "speed": lambda: sim.car_speed_mps.mean(),
+        "floor_velocity_estimate": lambda: sim.floor_velocity_estimate().ravel(),
+        "angular_velocity": lambda: sim.car_body_angular_velocity().ravel(),
+        "stabilizing_imbalance": lambda: np.divide(left - right, total, out=np.zeros_like(total), where=total > 0.0),
+    }
+    obs = np.zeros_like(env._obs)
+    for name, where in env.observation_structure.items():
+        obs[where] = blocks[name]()
     return obs
 
 
@@ -139,3 +142,83 @@ def test_d2_excess_on_floats_is_its_value_on_arrays():
     for power in (1.0, 2.0, 8.0):
         arrays = d2_excess(d2, twin, power)
         assert [float(d2_excess(float(a), float(b), power)) for a, b in zip(d2, twin, strict=True)] == arrays.tolist()
+
+
+def test_the_compiled_sum_adds_in_numpys_order_bit_for_bit():
+    """``numpy_order_sum`` against ``ndarray.sum`` on values spread over 19 decades (where the order
+    of additions shows in the last bits), contiguous and strided, every length from 1 to 300 (the
+    plain loop, the eight accumulators and the split halves) and the 2-D views the reward sums."""
+    from monorail_env.envs.step_statistics import numpy_order_sum
+
+    rng = np.random.default_rng(11)
+    for n in [*range(1, 301), 1000, 4099]:
+        for _ in range(5):
+            a = rng.standard_normal(n) * 10.0 ** rng.integers(-3, 16, n)
+            assert numpy_order_sum(a) == a.sum(), n
+            strided = rng.standard_normal((n, 3))[:, 1] * 1e8
+            assert numpy_order_sum(strided) == strided.sum(), n
+    for n_cars in range(1, 9):
+        ms = rng.standard_normal((n_cars, 3, 2)) * 10.0 ** rng.integers(-3, 16, (n_cars, 3, 2))
+        for k in range(2):
+            assert numpy_order_sum(np.ascontiguousarray(ms[:, :, k]).ravel()) == ms[:, :, k].sum()
+    # the order shows: added in turn these give 0 (each 1 is lost against 1e16), pairwise they do not
+    a = np.array([1e16, *[1.0] * 8, -1e16])
+    assert sum(a.tolist()) == 0.0 and numpy_order_sum(a) == a.sum() != 0.0
+
+
+@pytest.mark.parametrize("env_id", ["MonorailTrain-v0", "MonorailTrain-v1"])
+def test_a_steps_compiled_reads_are_the_numpy_expressions_bit_for_bit(env_id):
+    """``end_of_step`` (one compiled call per step) against the numpy expressions of 0.5.4's env
+    step, recomputed from the env's state after each step: the observation, the reward terms (the
+    passive twin's mean squares subtracted in v1), the mean speed, the episode's mean-square sum
+    and each bogie's D2; then again after a reset that rebuilds the simulator (other arrays)."""
+    from monorail_env.envs.monorail_train import REFERENCE_DAMPER_POWER_W, REFERENCE_WEIGHTED_MS, d2_penalty
+
+    env = gym.make(f"monorail_env:{env_id}", observe_speed=True, observe_stabilizing_imbalance=True,
+                   n_cars=3).unwrapped
+    rng = np.random.default_rng(4)
+    for options in (None, {"n_cars": 2}):
+        env.reset(seed=5, options=options)
+        sim = env._sim
+        ms_total = np.zeros_like(env._ms_sum)
+        for _ in range(6):
+            obs, reward, _, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            np.testing.assert_array_equal(obs, _numpy_observation(env))
+            ms = info["weighted_acceleration_ms"]
+            excess = ms - info["baseline_weighted_acceleration_ms"] if env_id.endswith("v1") else ms
+            n_ch = ms.shape[0] * ms.shape[1]
+            assert info["reward_comfort_vertical"] == (-env.comfort_weight_vertical * (float(excess[:, :, 0].sum())
+                                                                                       / n_ch) / REFERENCE_WEIGHTED_MS)
+            assert info["reward_comfort_lateral"] == (-env.comfort_weight_lateral * (float(excess[:, :, 1].sum())
+                                                                                     / n_ch) / REFERENCE_WEIGHTED_MS)
+            power = sim.damper_power_W[env._ctrl_idx]
+            assert info["reward_energy"] == (-env.energy_weight * float(power.sum())
+                                             / (len(power) * REFERENCE_DAMPER_POWER_W))
+            speed = sim.car_speed_mps
+            assert info["speed_mps"] == float(speed.sum()) / len(speed)
+            ms_total += ms
+            np.testing.assert_array_equal(env._ms_sum, ms_total)
+            radial = sim.tyre_radial_force_N
+            d2_b = overturning_coefficient(radial[env._stab_l], radial[env._stab_r])
+            np.testing.assert_allclose(env._d2_b, d2_b, rtol=1e-15)
+            if env_id.endswith("v0"):  # no twin: the D2 term is the penalty of the worst bogie alone
+                assert info["reward_d2"] == -env.d2_weight * d2_penalty(float(env._d2_b.max()), env.d2_threshold)
+        assert sim.scenario.n_cars == (2 if options else 3)
+
+
+def test_a_non_finite_sensor_reading_ends_the_episode_before_the_safety_statistics():
+    from monorail_env.physics.kernel import ACC_SUM, F_SPERLING_VERTICAL, N_FILTERS
+
+    env = gym.make("monorail_env:MonorailTrain-v0").unwrapped
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    d2_max = env._d2_max.copy()
+    env._step_begin(np.zeros(env.action_space.shape, dtype=np.float32))
+    env._step_physics()
+    env._sim.weighted_acc_accum[N_FILTERS + F_SPERLING_VERTICAL, ACC_SUM] = np.nan  # the head car's 2nd point
+    env._sim.outputs["tyre_out"][:] *= 0.0  # would move the D2 maxima if they were updated
+    obs, _, terminated, truncated, info = env._step_end()
+    assert terminated and not truncated
+    assert info["termination_reason"].startswith("simulation diverged: a sensor reading became non-finite")
+    assert np.isfinite(obs).all() and not obs.any()
+    np.testing.assert_array_equal(env._d2_max, d2_max)

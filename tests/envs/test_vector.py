@@ -154,6 +154,30 @@ def test_batched_infos_are_gymnasiums_on_every_step(mode):
     sync.close()
 
 
+def test_the_info_batch_is_gymnasiums_for_every_kind_of_value():
+    """``ThreadedVectorEnv._add_info`` against ``VectorEnv._add_info`` on infos that hold every kind
+    Gymnasium batches apart: Python and numpy scalars, arrays, strings and other objects, nested
+    dicts, ``final_obs``, and keys that only some envs have, in an order that differs between envs."""
+    from gymnasium.vector import VectorEnv
+
+    threaded = ThreadedVectorEnv(_fns(3), num_threads=1)
+    obs = np.arange(4.0, dtype=np.float32)
+    infos = [
+        {"a": 1.5, "n": 3, "flag": True, "f32": np.float32(2.5), "arr": np.ones((2, 3)), "why": "time_limit",
+         "nested": {"x": [1.0, 2.0], "y": np.int16(4)}, "obj": None},
+        {"n": 4, "a": 2.5, "final_obs": obs, "final_info": {"a": 0.5, "why": "lift-off"}, "late": np.zeros(2)},
+        {"arr": 2 * np.ones((2, 3)), "nested": {"y": np.int16(5), "z": "only here"}, "flag": False, "a": -1.0},
+    ]
+    want: dict = {}
+    got: dict = {}
+    for i, info in enumerate(infos):
+        want = VectorEnv._add_info(threaded, want, info, i)
+        got = threaded._add_info(got, info, i)
+    _assert_same_infos(got, want)
+    assert got["final_obs"][1] is obs
+    threaded.close()
+
+
 def test_stepper_threads_hand_back_errors_and_end_with_the_stepper():
     import functools
     import gc
