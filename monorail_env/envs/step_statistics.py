@@ -3,7 +3,11 @@ operations: the action's check and clip, the observation vector, and the safety 
 (every bogie's overturning coefficients D1, running tyres, and D2, stabilizing tyres, from the
 tyres' radial forces, each car's larger bogie value and the episode maxima; 15-20 us of numpy
 against about 2 us here per env step on the four-car train). Same convention as
-``metrics.overturning_coefficient``; the env's tests hold the two equal."""
+``metrics.overturning_coefficient``; the env's tests hold the two equal.
+
+``end_of_step`` runs a step's whole end in one call (0.5.5: half of what its six calls and the
+reward's numpy sums cost), and ``numpy_order_sum`` adds in numpy's order, so that its sums are
+``ndarray.sum``'s to the bit (docs/scaling.md §2)."""
 
 from __future__ import annotations
 
