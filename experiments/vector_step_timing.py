@@ -30,7 +30,8 @@ import time
 from typing import Any
 
 from gymnasium.vector import VectorEnv
-from step_end_timing import step_end_054  # the script beside this one
+from step_end_timing import step_end_054  # the scripts beside this one
+from vector_pool_timing import step_phased_055
 
 import monorail_env  # noqa: F401 - registers the ids
 from monorail_env.envs import ENV_SPECS
@@ -82,8 +83,11 @@ def main(argv: list[str] | None = None) -> int:
         for env in venv.envs:
             env._step_end = functools.partial(step_end_054, env)
     stepper = variants["end on threads"]._stepper
-    stepper.step = functools.partial(step_end_on_threads, stepper)  # type: ignore[method-assign]
+    stepper._step_dealt = lambda actions, reset, finish=None: step_end_on_threads(stepper, actions, reset)  # type: ignore[method-assign]
     for venv in variants.values():
+        # 0.5.5's schedule (whole trains dealt out, the batch after the last end), which 0.5.6's step
+        # pool replaced (experiments/vector_pool_timing.py): what these variants were measured on
+        venv._step_phased = functools.partial(step_phased_055, venv)  # type: ignore[method-assign]
         venv.reset(seed=0)
         venv.action_space.seed(0)
     first = variants["0.5.5"].envs[0]

@@ -6,8 +6,9 @@ It runs, one after the other in one process, what ``monorail bench``, ``monorail
 - the four-car step against the hinged formulation's (``tyre_spin="mujoco"``), and against the bare
   ``mj_step`` of the 16-body skeleton;
 - MonorailTrain env steps/s against HalfCheetah-v5's (one env, one process, the ids in turn);
-- the threaded vector env, four trains on two threads, against one env, with the machine's own
-  ceiling in the same rounds (the bare physics of the same trains on the same threads, no Python);
+- the threaded vector env, four trains on two threads, against one env, with the bare physics of
+  the same trains on the same threads (no Python) in the same rounds: what the cores gave the
+  physics alone then;
 - SB3 PPO steps/s (4 envs) against HalfCheetah-v5's, with the faster of the threaded and the dummy
   vec env.
 
@@ -124,7 +125,7 @@ def summary(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def markdown(runs: Sequence[dict[str, Any]]) -> str:
     """The floors as a Markdown report: a column per run, the floor, in how many runs it was met,
-    the machine, and the vector env's ceiling in each run."""
+    the machine, and the vector env's bare-physics speedup in each run."""
     first = runs[0]
     hw = first["hardware"]
     heads = [f"run {k + 1}" for k in range(len(runs))]
@@ -140,7 +141,8 @@ def markdown(runs: Sequence[dict[str, Any]]) -> str:
         lines.append(f"| {f['figure']} | {cells} | {f['sense']} {f['bound']:g} | {f['met_runs']} of {f['runs']} |")
     ceilings = " / ".join(f"{r['vector_physics_ceiling']:.2f}" for r in runs)
     lines += ["", f"The bare physics of the vector env's trains on the same threads ran at {ceilings} x one train "
-              "alone in the same rounds (run by run): the most a vector env could reach on this machine then.", ""]
+              "alone in the same rounds (run by run): what the cores gave the physics then. The env can pass it: "
+              "one env runs its Python after its physics, four overlap it with the other thread's physics.", ""]
     return "\n".join(lines)
 
 

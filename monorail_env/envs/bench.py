@@ -158,10 +158,15 @@ def bench_env(env_id: str, steps: int = DEFAULT_STEPS, seed: int = 0) -> dict[st
     return bench_envs([env_id], steps, seed, rounds=1)[0]
 
 
-def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int) -> tuple[float, float]:
+def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int,
+                     steps_per_call: int | None = None) -> tuple[float, float]:
     """Seconds for one simulator's ``physics_steps`` alone, and for every simulator's at once on
-    ``stepper``'s threads: one ``mj_step`` call each, no Python between the steps (their ratio is
-    what these cores give this physics, the most a vector env could)."""
+    ``stepper``'s threads with no Python between the steps: their ratio is what these cores give
+    this physics (a vector env can pass it: its Python overlaps the other threads' physics, where
+    one env runs its Python after its physics). ``steps_per_call`` (a vector env's ``frame_skip``):
+    the simulators go through the step pool that many steps at a time, as the vector env's physics
+    does (``TrainStepper.step_simulators``); None: one whole call per simulator, dealt out to the
+    threads in turn."""
     for sim in simulators:
         sim.reset(seed=0)
     t0 = time.perf_counter()
@@ -170,7 +175,13 @@ def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int
     for sim in simulators:
         sim.reset(seed=0)
     t0 = time.perf_counter()
-    stepper.map(lambda i: simulators[i].step(physics_steps))
+    if steps_per_call is None or stepper.num_threads == 1:
+        stepper.map(lambda i: simulators[i].step(physics_steps))
+    else:
+        for _ in range(physics_steps // steps_per_call):
+            stepper.step_simulators(simulators, steps_per_call)
+        if physics_steps % steps_per_call:
+            stepper.step_simulators(simulators, physics_steps % steps_per_call)
     return alone, time.perf_counter() - t0
 
 
@@ -181,7 +192,7 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
     one-env vector of the same id (the same overheads), each train ``steps`` steps with its autoresets
     (the settling of a new episode included, as in training); and ``num_envs`` bare simulators of
     the same scenario, without an env around them, one alone and all on the vector env's threads
-    (``_physics_ceiling``): the machine's own ceiling in this run. The
+    (``_physics_ceiling``): what the machine gave the physics alone in this run. The
     three take turns over ``rounds`` rounds, and each ratio is the median of the rounds' ratios
     (a shared VM's speed, and what its cores give in parallel, drift within a minute).
     ``num_threads``: the vector env's threads (default: one per train, at most one per core)."""
@@ -215,7 +226,7 @@ def bench_vector(env_id: str, num_envs: int, steps: int = DEFAULT_STEPS, seed: i
             took[n] = time.perf_counter() - t0
             elapsed[n] += took[n]
         ratios.append(num_envs * took[1] / took[num_envs])
-        alone, together = _physics_ceiling(simulators, many._stepper, block * first.frame_skip)
+        alone, together = _physics_ceiling(simulators, many._stepper, block * first.frame_skip, first.frame_skip)
         ceilings.append(num_envs * alone / together)
     threads = many.num_threads
     for venv in venvs.values():
@@ -284,8 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{v['id']}, threaded vector env, {v['num_envs']} trains on {v['threads']} threads: "
               f"{v['env_steps_per_s']:.0f} env steps/s against {v['one_env_steps_per_s']:.0f} for one env over the "
               f"run; the median of the rounds' ratios {v['speedup']:.2f} x; each env's train, its bare physics "
-              f"on the same threads: {v['physics_ceiling']:.2f} x alone (this machine's ceiling in this run, "
-              f"median of the rounds), so {100 * v['fraction_of_ceiling']:.0f} % of it")
+              f"on the same threads: {v['physics_ceiling']:.2f} x alone (what the cores gave the physics alone "
+              f"in this run, median of the rounds; the env {100 * v['fraction_of_ceiling']:.0f} % of it)")
     return 0
 
 

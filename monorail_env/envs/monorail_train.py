@@ -860,6 +860,22 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         except SimulationDiverged as exc:
             self._pending = (mode, command, exc)
 
+    def _physics_simulators(self) -> list[TrainSimulator]:
+        """What ``_step_physics`` steps by ``frame_skip``: the train, then its passive twin if it has one."""
+        sim = self._require_sim()
+        return [sim] if self._twin is None else [sim, self._twin]
+
+    def _physics_stepped(self) -> None:
+        """``_step_physics``'s account after ``physics.step_pool`` ran the ``frame_skip`` steps of each
+        of ``_physics_simulators()``: the train's divergence first, then the twin's, as stepping them
+        in turn reports it."""
+        mode, command, _ = self._pending_step()
+        try:
+            for sim in self._physics_simulators():
+                sim.stepped(self.frame_skip)
+        except SimulationDiverged as exc:
+            self._pending = (mode, command, exc)
+
     def _step_twin(self, _index: int) -> None:
         assert self._twin is not None
         self._twin.step(self.frame_skip)

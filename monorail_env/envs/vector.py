@@ -15,6 +15,7 @@ single envs with the same seeds (tested), whatever the thread timing.
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
 import weakref
@@ -26,6 +27,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import concatenate, iterate
+
+from ..physics import step_pool
 
 
 def usable_cores() -> int:
@@ -148,11 +151,15 @@ class TrainStepper:
         self._workers = [_Worker(f"monorail-env-{w}") for w in range(1, threads)]
         self._finalizer = weakref.finalize(self, _stop_workers, self._workers)
         self._closed = False
+        self._pool: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None  # step_pool's tables
+        self._control = step_pool.control_array(threads)  # the pool's generation and its helpers' states
+        self._helper_slots: dict[int, _Slot] = {}  # each started helper's batch, by its number
 
     def _run(self, work: Callable[[int], Any], finish: Callable[[int, Any], Any], indices: Sequence[int]) -> list[Any]:
         """work(i) for each index on the threads, finish(i, work's result) on the calling thread in order."""
         if self._closed:
             raise RuntimeError("the stepper is closed: make a new vector env")
+        self._release_helpers()
         indices = list(indices)
         pending: dict[int, _Slot] = {}
         for w, worker in enumerate(self._workers, start=1):
@@ -166,9 +173,23 @@ class TrainStepper:
         """fn(i) for each env index (default: all), results in index order."""
         return self._run(fn, lambda _i, out: out, range(len(self.envs)) if indices is None else list(indices))
 
-    def step(self, actions: Sequence[Any], reset: Sequence[bool] | None = None) -> list[tuple]:
-        """Each env's ``step(actions[i])`` result (or ``reset()``'s where ``reset[i]``), in env order."""
+    def step(self, actions: Sequence[Any], reset: Sequence[bool] | None = None,
+             finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
+        """Each env's ``step(actions[i])`` result (or ``reset()``'s where ``reset[i]``), in env order;
+        ``finish(i, result)``, if given, runs on the calling thread as soon as env i's result is
+        ready (in no set order) and its return value takes the result's place.
+
+        With two threads or more and no env to reset, the physics goes through the step pool
+        (``_step_pooled``); a step that resets an env deals whole envs out to the threads."""
         reset = [False] * len(self.envs) if reset is None else list(reset)
+        if self.num_threads > 1 and not any(reset):
+            return self._step_pooled(actions, finish)
+        return self._step_dealt(actions, reset, finish)
+
+    def _step_dealt(self, actions: Sequence[Any], reset: Sequence[bool],
+                    finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
+        """``step`` with whole envs dealt out to the threads in turn (0.5.5's way): every env's begin,
+        its physics (or reset) on its thread, then its end on the calling thread in env order."""
         for i, env in enumerate(self.envs):
             if not reset[i]:
                 env._step_begin(actions[i])
@@ -179,14 +200,113 @@ class TrainStepper:
         def work(i: int):
             return self.envs[i].reset() if reset[i] else self.envs[i]._step_physics(twin_thread)
 
-        def finish(i: int, out: Any):
-            return out if reset[i] else self.envs[i]._step_end()
+        def end(i: int, out: Any):
+            out = out if reset[i] else self.envs[i]._step_end()
+            return out if finish is None else finish(i, out)
 
-        return self._run(work, finish, range(len(self.envs)))
+        return self._run(work, end, range(len(self.envs)))
+
+    def _step_pooled(self, actions: Sequence[Any], finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
+        """Every env's begin, then the physics of every train and twin shared out one physics step at
+        a time (``physics.step_pool``): the helper threads step without the GIL, and the calling
+        thread steps too until an env's physics is done, then runs its end (and ``finish``) while
+        the helpers carry on with what it let go. Each env's result is the same as its own ``step``'s."""
+        if self._closed:
+            raise RuntimeError("the stepper is closed: make a new vector env")
+        for env, action in zip(self.envs, actions, strict=True):
+            env._step_begin(action)
+        rows, envs_jobs = [], []
+        for e, env in enumerate(self.envs):
+            sims = env._physics_simulators()
+            rows += [(sim.model._address, sim.data._address, env.frame_skip, e) for sim in sims]
+            envs_jobs.append(len(sims))
+        results: list[Any] = [None] * len(self.envs)
+
+        def done(e: int) -> None:
+            env = self.envs[e]
+            env._physics_stepped()
+            out = env._step_end()
+            results[e] = out if finish is None else finish(e, out)
+
+        self._run_pool(rows, envs_jobs, done)
+        return results
+
+    def step_simulators(self, simulators: Sequence[Any], n_steps: int) -> None:
+        """``n_steps`` physics steps of each ``TrainSimulator`` through the step pool on this stepper's
+        threads, with no Python between them (the vector env's physics alone: ``envs.bench``'s
+        ceiling); as ``sim.step(n_steps)`` for each, bit for bit."""
+        if self._closed:
+            raise RuntimeError("the stepper is closed: make a new vector env")
+        rows = [(sim.model._address, sim.data._address, int(n_steps), j) for j, sim in enumerate(simulators)]
+        self._run_pool(rows, [1] * len(simulators), lambda _e: None)
+        for sim in simulators:
+            sim.stepped(int(n_steps))
+
+    def _run_pool(self, rows: list[tuple[int, int, int, int]], envs_jobs: list[int],
+                  done: Callable[[int], None]) -> None:
+        """The jobs ``rows`` (model and data addresses, steps, env) through the pool; ``done(e)`` on the
+        calling thread as each env's jobs are all done.
+
+        Helpers still parked from the last pooled step (``step_pool.run_worker``) are kept for this
+        one and take it up without a hand-over through Python; those that left are started again.
+        None is waited for at the end: once every job is done they touch no env."""
+        if self._pool is None or self._pool[0].shape[0] != len(rows) or self._pool[2].shape[0] != len(envs_jobs):
+            self._release_helpers()  # parked helpers hold the old tables
+            self._pool = step_pool.job_tables(len(rows), len(envs_jobs))
+        jobs, state, jobs_left, handed_out = self._pool
+        control = self._control
+        kept = [step_pool.claim_helper(control, me) for me in range(2, self.num_threads + 1)]
+        for me, k in enumerate(kept, start=2):
+            if not k:  # it left: its last batch ends (its Python) before it is started again
+                self._wait_helper(me)
+        try:
+            jobs[:] = rows
+            generation = step_pool.publish(jobs, state, jobs_left, handed_out, control,
+                                           np.asarray(envs_jobs, dtype=np.int64))
+        except BaseException:  # the kept helpers wake to the last tables, every job done, and leave in time
+            step_pool.set_control(control, step_pool.C_GENERATION, int(control[step_pool.C_GENERATION]) + 1)
+            raise
+        for me, k in enumerate(kept, start=2):
+            if not k:
+                step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_WORKING)
+                worker = self._workers[me - 2]
+                self._helper_slots[me] = worker.start(functools.partial(self._pool_worker, generation), [me])[me]
+        try:
+            while (e := step_pool.run_caller(jobs, state, jobs_left, handed_out, 1, step_pool.MJ_STEP_ADDRESS,
+                                             step_pool.YIELD_ADDRESS)) >= 0:
+                done(e)
+        except BaseException:
+            self._release_helpers()  # they finish every job alone; none may still step when this returns
+            raise
+
+    def _pool_worker(self, generation: int, me: int) -> int:
+        """Helper ``me``'s share of the pool from ``generation`` on (the steps it ran before it left)."""
+        jobs, state, jobs_left, _ = self._pool  # type: ignore[misc]
+        return step_pool.run_worker(jobs, state, jobs_left, self._control, me, generation, step_pool.MJ_STEP_ADDRESS,
+                                    step_pool.YIELD_ADDRESS, step_pool.CLOCK_ADDRESS, np.zeros(2, dtype=np.int64))
+
+    def _wait_helper(self, me: int) -> None:
+        """Wait for helper ``me``'s last batch to end (its error is raised here)."""
+        slot = self._helper_slots.pop(me, None)
+        if slot is not None:
+            slot.result()
+
+    def _release_helpers(self) -> None:
+        """Send parked helpers away and wait for every helper's batch to end: before the threads run
+        other work, the tables are replaced, or the stepper closes."""
+        if not self._helper_slots:
+            return
+        step_pool.set_control(self._control, step_pool.C_DISMISS, 1)
+        try:
+            for me in list(self._helper_slots):
+                self._wait_helper(me)
+        finally:
+            step_pool.set_control(self._control, step_pool.C_DISMISS, 0)
 
     def close(self) -> None:
         self._closed = True
         if self._finalizer.detach() is not None:
+            self._release_helpers()
             for worker in self._workers:
                 worker.stop()
 
@@ -304,25 +424,41 @@ class ThreadedVectorEnv(SyncVectorEnv):
     def _gather(self, results: list[tuple]) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """The batch from each env's (obs, reward, terminated, truncated, info, final or None), in env order."""
         infos: dict[str, Any] = {}
-        for i, (obs, reward, terminated, truncated, info, final) in enumerate(results):
-            self._env_obs[i] = obs
-            self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
-            if final is not None:
-                infos = self._add_info(infos, final, i)
-            infos = self._add_info(infos, info, i)
+        for i, result in enumerate(results):
+            infos = self._gather_one(infos, i, result)
+        return self._batch(infos)
+
+    def _gather_one(self, infos: dict[str, Any], i: int, result: tuple) -> dict[str, Any]:
+        """Env i's (obs, reward, terminated, truncated, info, final or None) into the batch; in env order,
+        as Gymnasium's batch adds them (the keys of ``infos`` come in that order)."""
+        obs, reward, terminated, truncated, info, final = result
+        self._env_obs[i] = obs
+        self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
+        if final is not None:
+            infos = self._add_info(infos, final, i)
+        return self._add_info(infos, info, i)
+
+    def _batch(self, infos: dict[str, Any]) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """The vector step's return once every env is gathered."""
         self._observations = concatenate(self.single_observation_space, self._env_obs, self._observations)
         self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
         return (deepcopy(self._observations) if self.copy else self._observations, np.copy(self._rewards),
                 np.copy(self._terminations), np.copy(self._truncations), infos)
 
     def _step_phased(self, acts: list[Any]) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """The bare envs stepped in phases (``TrainStepper.step``), each env gathered into the batch as
+        soon as it and every env before it have ended, so that most of the batch is built while the
+        other threads still step physics."""
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset_envs.any():
             i = int(np.argmax(self._autoreset_envs))
             raise RuntimeError(f"env {i} ended and autoreset is disabled: reset it (reset_mask) before stepping")
         resetting = [mode == AutoresetMode.NEXT_STEP and bool(r) for r in self._autoreset_envs]
-        results = []
-        for i, out in enumerate(self._stepper.step(acts, reset=resetting)):
+        ready: dict[int, tuple] = {}
+        gathered = [0]  # envs 0 .. gathered[0] - 1 are in the batch
+        infos: list[dict[str, Any]] = [{}]
+
+        def finish(i: int, out: Any) -> None:
             final = None
             if resetting[i]:
                 (obs, info), reward, terminated, truncated = out, 0.0, False, False
@@ -331,8 +467,13 @@ class ThreadedVectorEnv(SyncVectorEnv):
                 if mode == AutoresetMode.SAME_STEP and (terminated or truncated):
                     final = {"final_obs": obs, "final_info": info}
                     obs, info = self.envs[i].reset()
-            results.append((obs, reward, terminated, truncated, info, final))
-        return self._gather(results)
+            ready[i] = (obs, reward, terminated, truncated, info, final)
+            while gathered[0] in ready:
+                infos[0] = self._gather_one(infos[0], gathered[0], ready.pop(gathered[0]))
+                gathered[0] += 1
+
+        self._stepper.step(acts, reset=resetting, finish=finish)
+        return self._batch(infos[0])
 
     def close_extras(self, **kwargs: Any) -> None:
         self._stepper.close()

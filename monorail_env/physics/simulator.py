@@ -400,6 +400,11 @@ class TrainSimulator:
     def step(self, n_steps: int = 1) -> None:
         """Advance ``n_steps`` physics steps (no Python per step)."""
         mujoco.mj_step(self.model, self.data, nstep=int(n_steps))
+        self.stepped(n_steps)
+
+    def stepped(self, n_steps: int) -> None:
+        """``step``'s account of ``n_steps`` physics steps already run (by ``physics.step_pool``): the
+        clock, and ``SimulationDiverged`` if the state is no longer finite."""
         self.time_s += n_steps * self.sim_dt_s
         if not all_finite(self.data.qvel, self._spin_rates):
             from .stability import divergence_hint

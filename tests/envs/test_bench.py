@@ -107,3 +107,28 @@ def test_monorail_kwargs_do_not_reach_other_gymnasium_ids(monkeypatch):
     bench._make("Hopper-v5", info_level="minimal")
     bench._make("MonorailSingleCar-v0", info_level="minimal")
     assert seen == [("Hopper-v5", {}), ("monorail_env:MonorailSingleCar-v0", {"info_level": "minimal"})]
+
+
+def test_the_pooled_physics_ceiling_steps_every_simulator_as_its_own_step_does():
+    """The ceiling's pooled run (the vector env's physics alone, frame by frame) steps each train
+    exactly as ``TrainSimulator.step`` does, bit for bit, and keeps the clock."""
+    import numpy as np
+
+    from monorail_env.config import load_scenario
+    from monorail_env.envs import bench
+    from monorail_env.envs.vector import TrainStepper
+    from monorail_env.physics.simulator import TrainSimulator
+
+    scenario = load_scenario(overrides={"n_cars": 1, "irregularity": {"track_class": "A"}})
+    sims = [TrainSimulator(scenario) for _ in range(3)]
+    reference = TrainSimulator(scenario)
+    stepper = TrainStepper(sims, num_threads=2)
+    alone, together = bench._physics_ceiling(sims, stepper, 25, steps_per_call=10)
+    assert alone > 0 and together > 0
+    reference.reset(seed=0)
+    reference.step(25)
+    for sim in sims:
+        assert sim.time_s == reference.time_s
+        np.testing.assert_array_equal(sim.data.qpos, reference.data.qpos)
+        np.testing.assert_array_equal(sim.data.qvel, reference.data.qvel)
+    stepper.close()

@@ -17,7 +17,11 @@ ID = "monorail_env:MonorailTrain-v1"
 SHORT = {"episode_duration": 0.25}  # 25 steps: the runs below cross episode ends
 
 
-def _fns(n: int):
+def _fns(n: int, bare: bool = False):
+    """``n`` env makers: as ``gym.make`` wraps them (a vector env then runs each whole ``step`` on a
+    thread), or ``bare`` (the unwrapped env, which it steps in phases through the step pool)."""
+    if bare:
+        return [lambda: gym.make(ID, **SHORT).unwrapped for _ in range(n)]
     return [lambda: gym.make(ID, **SHORT) for _ in range(n)]
 
 
@@ -41,9 +45,11 @@ def _assert_same(a: list, b: list) -> None:
             np.testing.assert_array_equal(x[4], y[4])
 
 
+@pytest.mark.parametrize("bare", [False, True])
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
-def test_threaded_vector_env_equals_sync_vector_env(mode):
-    threaded = ThreadedVectorEnv(_fns(3), num_threads=3, autoreset_mode=mode)
+def test_threaded_vector_env_equals_sync_vector_env(mode, bare):
+    threaded = ThreadedVectorEnv(_fns(3, bare), num_threads=3, autoreset_mode=mode)
+    assert threaded._phased == bare
     sync = SyncVectorEnv(_fns(3), autoreset_mode=mode)
     a, b = _rollout(threaded, 60, seed=5), _rollout(sync, 60, seed=5)
     assert any(x[2].any() or x[3].any() for x in a[1:])  # episodes did end and reset
@@ -138,11 +144,13 @@ def _assert_same_infos(a: dict, b: dict) -> None:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
+@pytest.mark.parametrize("bare", [False, True])
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
-def test_batched_infos_are_gymnasiums_on_every_step(mode):
+def test_batched_infos_are_gymnasiums_on_every_step(mode, bare):
     """The threaded env's batched infos against SyncVectorEnv's on the same steps, including those
-    where episodes end (their summaries nested, a reason a string on some envs only) and reset."""
-    threaded = ThreadedVectorEnv(_fns(3), num_threads=2, autoreset_mode=mode)
+    where episodes end (their summaries nested, a reason a string on some envs only) and reset;
+    bare envs have their batch built env by env as their physics ends (``_step_phased``)."""
+    threaded = ThreadedVectorEnv(_fns(3, bare), num_threads=2, autoreset_mode=mode)
     sync = SyncVectorEnv(_fns(3), autoreset_mode=mode)
     threaded.reset(seed=4)
     sync.reset(seed=4)
@@ -257,3 +265,51 @@ def test_a_stepper_dropped_while_its_worker_is_busy_lets_its_envs_go():
             break
         time.sleep(0.01)
     assert threads() == before and all(r() is None for r in alive)
+
+
+def test_a_vector_step_on_threads_shares_its_physics_out_through_the_step_pool(monkeypatch):
+    """With two threads or more a step without resets goes through ``physics.step_pool`` (so the
+    bit-identity tests above test it), its helpers step part of the physics, and every env is handed
+    back once; a step that resets an env deals whole envs out instead."""
+    from monorail_env.physics import step_pool
+
+    handed, helper_steps = [], []
+    run_caller, run_worker = step_pool.run_caller, step_pool.run_worker
+    monkeypatch.setattr(step_pool, "run_caller", lambda *a: handed.append(run_caller(*a)) or handed[-1])
+    monkeypatch.setattr(step_pool, "run_worker", lambda *a: helper_steps.append(run_worker(*a)) or helper_steps[-1])
+    threaded = ThreadedVectorEnv(_fns(3, bare=True), num_threads=2)
+    threaded.reset(seed=0)
+    action = np.zeros(threaded.action_space.shape, dtype=np.float32)
+    for _ in range(5):
+        threaded.step(action)
+    assert sorted(handed) == sorted([0, 1, 2, -1] * 5)
+    threaded._stepper._release_helpers()  # the parked helper leaves and reports its steps
+    assert len(helper_steps) >= 1 and sum(helper_steps) > 0
+    threaded.close()
+
+
+def test_an_error_in_an_env_end_waits_for_the_pools_helpers():
+    """An env's end that raises during a pooled step: the error reaches the caller only once every
+    train's physics step is done (the helpers finish what the caller left), and the stepper steps on."""
+    threaded = ThreadedVectorEnv(_fns(3, bare=True), num_threads=2)
+    threaded.reset(seed=0)
+    envs = threaded.envs
+    times = [(env._sim.time_s, env._sim.data.time) for env in envs]
+    original = envs[0]._step_end
+
+    def fails() -> None:
+        envs[0]._step_end = original
+        raise ZeroDivisionError("env 0's end")
+
+    envs[0]._step_end = fails
+    with pytest.raises(ZeroDivisionError, match="env 0's end"):
+        threaded.step(np.zeros(threaded.action_space.shape, dtype=np.float32))
+    _, state, _, _ = threaded._stepper._pool
+    from monorail_env.physics import step_pool
+
+    assert (state[:, step_pool.S_HOLDER] == step_pool.DONE).all()  # no helper still stepping
+    for env, (_, data_time) in zip(envs, times, strict=True):
+        assert env._sim.data.time == pytest.approx(data_time + env.frame_skip * env._sim.sim_dt_s)
+    threaded.reset(seed=1)
+    threaded.step(np.zeros(threaded.action_space.shape, dtype=np.float32))
+    threaded.close()
