@@ -256,26 +256,30 @@ class TrainStepper:
         jobs, state, jobs_left, handed_out = self._pool
         control = self._control
         kept = [step_pool.claim_helper(control, me) for me in range(2, self.num_threads + 1)]
-        for me, k in enumerate(kept, start=2):
-            if not k:  # it left: its last batch ends (its Python) before it is started again
-                self._wait_helper(me)
+        published = False
         try:
+            for me, k in enumerate(kept, start=2):
+                if not k:  # it left: its last batch ends (its Python) before it is started again
+                    self._wait_helper(me)
             jobs[:] = rows
             generation = step_pool.publish(jobs, state, jobs_left, handed_out, control,
                                            np.asarray(envs_jobs, dtype=np.int64))
-        except BaseException:  # the kept helpers wake to the last tables, every job done, and leave in time
-            step_pool.set_control(control, step_pool.C_GENERATION, int(control[step_pool.C_GENERATION]) + 1)
-            raise
-        for me, k in enumerate(kept, start=2):
-            if not k:
-                step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_WORKING)
-                worker = self._workers[me - 2]
-                self._helper_slots[me] = worker.start(functools.partial(self._pool_worker, generation), [me])[me]
-        try:
+            published = True
+            for me, k in enumerate(kept, start=2):
+                if not k:
+                    step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_WORKING)
+                    try:
+                        slot = self._workers[me - 2].start(functools.partial(self._pool_worker, generation), [me])[me]
+                    except BaseException:
+                        step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_IDLE)
+                        raise
+                    self._helper_slots[me] = slot
             while (e := step_pool.run_caller(jobs, state, jobs_left, handed_out, 1, step_pool.MJ_STEP_ADDRESS,
                                              step_pool.YIELD_ADDRESS)) >= 0:
                 done(e)
         except BaseException:
+            if not published:  # the kept helpers wake to the last tables, every job done, and leave
+                step_pool.set_control(control, step_pool.C_GENERATION, int(control[step_pool.C_GENERATION]) + 1)
             self._release_helpers()  # they finish every job alone; none may still step when this returns
             raise
 

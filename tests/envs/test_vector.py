@@ -313,3 +313,44 @@ def test_an_error_in_an_env_end_waits_for_the_pools_helpers():
     threaded.reset(seed=1)
     threaded.step(np.zeros(threaded.action_space.shape, dtype=np.float32))
     threaded.close()
+
+
+def test_a_failure_after_the_helpers_are_kept_lets_them_go(monkeypatch):
+    """A pooled step that fails after it has kept the parked helper for itself (here in publishing
+    the job table) wakes the helper, which leaves: the error is raised, nothing hangs, and the next
+    step starts the helper again."""
+    import threading
+
+    from monorail_env.physics import step_pool
+
+    threaded = ThreadedVectorEnv(_fns(2, bare=True), num_threads=2)
+    threaded._stepper._control[step_pool.C_GRACE_NS] = 60_000_000_000  # parked for a minute unless sent away
+    threaded.reset(seed=0)
+    action = np.zeros(threaded.action_space.shape, dtype=np.float32)
+    threaded.step(action)  # the helper is now parked for the next step
+    publish = step_pool.publish
+
+    def fails(*args):
+        raise MemoryError("publish")
+
+    monkeypatch.setattr(step_pool, "publish", fails)
+    errors: list[BaseException] = []
+
+    def step() -> None:
+        try:
+            threaded.step(action)
+        except MemoryError as exc:
+            errors.append(exc)
+
+    stepping = threading.Thread(target=step, daemon=True)
+    stepping.start()
+    stepping.join(timeout=60)
+    assert not stepping.is_alive() and len(errors) == 1
+    control = threaded._stepper._control
+    assert control[step_pool.C_HELPERS + 2] == step_pool.H_IDLE and not threaded._stepper._helper_slots
+    monkeypatch.setattr(step_pool, "publish", publish)
+    for env in threaded.envs:  # the failed step began every env: end it as the vector env would not
+        env._pending = None
+    threaded.step(action)
+    assert threaded._stepper._helper_slots  # started again
+    threaded.close()
