@@ -465,6 +465,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._twin_worker: Any = None  # envs.vector._Worker, started on the first threaded step
         self._twin_worker_finalizer: weakref.finalize | None = None
         self._twin: TrainSimulator | None = None
+        #: the action whose step a vector env has begun and stepped (``step`` then only ends it)
+        self._physics_ahead: Any = None
         self._noise_std_pair = _noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = _noise_pair("sensor_bias_std", sensor_bias_std)
 
@@ -801,6 +803,14 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply the damper commands for ``ctrl_dt`` and return what the floor sensors read."""
+        if self._physics_ahead is not None:
+            # a vector env has begun this step and run its physics, and now runs the wrappers' step
+            # around this env (envs.vector.TrainStepper._end): only the end is left
+            if action is not self._physics_ahead:
+                raise RuntimeError("step(): a vector env ran this step's physics for another action object; a "
+                                   "wrapper between it and this env changed the action (envs.vector.phased_env)")
+            self._physics_ahead = None
+            return self._step_end()
         self._step_begin(action)
         self._step_physics()
         return self._step_end()

@@ -129,6 +129,36 @@ class _Worker:
             self._thread.join()
 
 
+def _transparent_wrappers() -> tuple[type, ...]:
+    """Wrappers that hand the action to the env they wrap unchanged and call its ``step`` once, then
+    only look at the result: Gymnasium's ``make`` stack, its episode statistics, SB3's Monitor."""
+    from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, RecordEpisodeStatistics, TimeLimit
+
+    kinds: list[type] = [OrderEnforcing, PassiveEnvChecker, RecordEpisodeStatistics, TimeLimit]
+    try:
+        from stable_baselines3.common.monitor import Monitor
+
+        kinds.append(Monitor)
+    except ImportError:  # pragma: no cover - SB3 is a dependency
+        pass
+    return tuple(kinds)
+
+
+def phased_env(env: Any) -> Any:
+    """The ``MonorailTrainEnv`` that ``env`` is, or that only transparent wrappers wrap (then a
+    vector env can step it in phases and run the wrappers' ``step`` after its physics); None
+    otherwise (a wrapper that may change the action, or not our env)."""
+    from .monorail_train import MonorailTrainEnv
+
+    transparent = _transparent_wrappers()
+    inner = env
+    while type(inner) is not MonorailTrainEnv:
+        if type(inner) not in transparent:
+            return None
+        inner = inner.env
+    return inner
+
+
 def _stop_workers(workers: list[_Worker]) -> None:
     """A collected stepper's threads end with it (``TrainStepper.close`` also joins them)."""
     for worker in workers:
@@ -153,6 +183,7 @@ class TrainStepper:
         self._closed = False
         self._pool: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None  # step_pool's tables
         self._control = step_pool.control_array(threads)  # the pool's generation and its helpers' states
+        self._bare: list[Any] | None = None  # the MonorailTrainEnv in each env (step() finds them)
         self._helper_slots: dict[int, _Slot] = {}  # each started helper's batch, by its number
 
     def _run(self, work: Callable[[int], Any], finish: Callable[[int, Any], Any], indices: Sequence[int]) -> list[Any]:
@@ -182,15 +213,34 @@ class TrainStepper:
         With two threads or more and no env to reset, the physics goes through the step pool
         (``_step_pooled``); a step that resets an env deals whole envs out to the threads."""
         reset = [False] * len(self.envs) if reset is None else list(reset)
+        if self._bare is None:
+            bare = [phased_env(env) for env in self.envs]
+            if any(b is None for b in bare):
+                raise TypeError("TrainStepper.step steps MonorailTrainEnv, bare or inside transparent wrappers "
+                                "(envs.vector.phased_env); run other envs' step with map()")
+            self._bare = bare
         if self.num_threads > 1 and not any(reset):
             return self._step_pooled(actions, finish)
         return self._step_dealt(actions, reset, finish)
+
+    def _end(self, i: int, action: Any) -> Any:
+        """Env i's end once its physics is done: the bare env's ``_step_end``, or its wrappers' ``step``
+        (which reach the bare env's ``step`` and get that end: ``MonorailTrainEnv._physics_ahead``)."""
+        env, bare = self.envs[i], self._bare[i]  # type: ignore[index]
+        if env is bare:
+            return bare._step_end()
+        bare._physics_ahead = action
+        try:
+            return env.step(action)
+        finally:
+            bare._physics_ahead = None
 
     def _step_dealt(self, actions: Sequence[Any], reset: Sequence[bool],
                     finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
         """``step`` with whole envs dealt out to the threads in turn (0.5.5's way): every env's begin,
         its physics (or reset) on its thread, then its end on the calling thread in env order."""
-        for i, env in enumerate(self.envs):
+        bare: list[Any] = self._bare  # type: ignore[assignment]
+        for i, env in enumerate(bare):
             if not reset[i]:
                 env._step_begin(actions[i])
 
@@ -198,10 +248,10 @@ class TrainStepper:
         twin_thread = None if self.num_threads == 1 else False
 
         def work(i: int):
-            return self.envs[i].reset() if reset[i] else self.envs[i]._step_physics(twin_thread)
+            return self.envs[i].reset() if reset[i] else bare[i]._step_physics(twin_thread)
 
         def end(i: int, out: Any):
-            out = out if reset[i] else self.envs[i]._step_end()
+            out = out if reset[i] else self._end(i, actions[i])
             return out if finish is None else finish(i, out)
 
         return self._run(work, end, range(len(self.envs)))
@@ -213,19 +263,19 @@ class TrainStepper:
         the helpers carry on with what it let go. Each env's result is the same as its own ``step``'s."""
         if self._closed:
             raise RuntimeError("the stepper is closed: make a new vector env")
-        for env, action in zip(self.envs, actions, strict=True):
+        bare: list[Any] = self._bare  # type: ignore[assignment]
+        for env, action in zip(bare, actions, strict=True):
             env._step_begin(action)
         rows, envs_jobs = [], []
-        for e, env in enumerate(self.envs):
+        for e, env in enumerate(bare):
             sims = env._physics_simulators()
             rows += [(sim.model._address, sim.data._address, env.frame_skip, e) for sim in sims]
             envs_jobs.append(len(sims))
         results: list[Any] = [None] * len(self.envs)
 
         def done(e: int) -> None:
-            env = self.envs[e]
-            env._physics_stepped()
-            out = env._step_end()
+            bare[e]._physics_stepped()
+            out = self._end(e, actions[e])
             results[e] = out if finish is None else finish(e, out)
 
         self._run_pool(rows, envs_jobs, done)
@@ -319,9 +369,10 @@ class ThreadedVectorEnv(SyncVectorEnv):
     """``SyncVectorEnv``'s semantics, with the sub-envs' ``step`` and ``reset`` run on ``num_threads``
     threads (the calling one among them; default: one per env, at most one per core).
 
-    Sub-envs that are bare ``MonorailTrainEnv`` (as ``gym.make_vec`` and ``make_threaded_vector_env``
-    build them) are stepped in phases (``TrainStepper``); other envs (wrapped, or not ours) have their
-    whole ``step`` run on the threads.
+    Sub-envs that are ``MonorailTrainEnv``, bare (as ``gym.make_vec`` and ``make_threaded_vector_env``
+    build them) or inside wrappers that pass the action through unchanged (``gym.make``'s own, episode
+    statistics, SB3's Monitor: ``phased_env``), are stepped in phases (``TrainStepper``), their
+    wrappers' ``step`` run after the physics; other envs have their whole ``step`` run on the threads.
     """
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None,
@@ -329,9 +380,7 @@ class ThreadedVectorEnv(SyncVectorEnv):
         super().__init__(env_fns, copy=copy, autoreset_mode=autoreset_mode)
         self._stepper = TrainStepper(self.envs, num_threads)
         self.num_threads = self._stepper.num_threads
-        from .monorail_train import MonorailTrainEnv
-
-        self._phased = all(type(env) is MonorailTrainEnv for env in self.envs)
+        self._phased = all(phased_env(env) is not None for env in self.envs)
 
     def _map(self, fn: Callable[[int], Any]) -> list[Any]:
         return self._stepper.map(fn)

@@ -17,9 +17,13 @@ ID = "monorail_env:MonorailTrain-v1"
 SHORT = {"episode_duration": 0.25}  # 25 steps: the runs below cross episode ends
 
 
-def _fns(n: int, bare: bool = False):
-    """``n`` env makers: as ``gym.make`` wraps them (a vector env then runs each whole ``step`` on a
-    thread), or ``bare`` (the unwrapped env, which it steps in phases through the step pool)."""
+def _fns(n: int, bare: bool | str = False):
+    """``n`` env makers: as ``gym.make`` wraps them (False), ``bare`` (True: the unwrapped env) or
+    inside a wrapper that changes the action ("clipped": ``ClipAction``). A threaded vector env steps
+    the first two in phases, their physics through the step pool, and runs each whole ``step`` of
+    the third on a thread."""
+    if bare == "clipped":
+        return [lambda: gym.wrappers.ClipAction(gym.make(ID, **SHORT)) for _ in range(n)]
     if bare:
         return [lambda: gym.make(ID, **SHORT).unwrapped for _ in range(n)]
     return [lambda: gym.make(ID, **SHORT) for _ in range(n)]
@@ -45,12 +49,12 @@ def _assert_same(a: list, b: list) -> None:
             np.testing.assert_array_equal(x[4], y[4])
 
 
-@pytest.mark.parametrize("bare", [False, True])
+@pytest.mark.parametrize("bare", [False, True, "clipped"])
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_threaded_vector_env_equals_sync_vector_env(mode, bare):
     threaded = ThreadedVectorEnv(_fns(3, bare), num_threads=3, autoreset_mode=mode)
-    assert threaded._phased == bare
-    sync = SyncVectorEnv(_fns(3), autoreset_mode=mode)
+    assert threaded._phased == (bare != "clipped")
+    sync = SyncVectorEnv(_fns(3, bare), autoreset_mode=mode)
     a, b = _rollout(threaded, 60, seed=5), _rollout(sync, 60, seed=5)
     assert any(x[2].any() or x[3].any() for x in a[1:])  # episodes did end and reset
     _assert_same(a, b)
@@ -80,8 +84,24 @@ def test_reset_mask_resets_only_the_masked_envs():
     venv.close()
 
 
-def test_sb3_threaded_vec_env_equals_dummy_vec_env():
-    threaded, dummy = ThreadedVecEnv(_fns(3), num_threads=3), DummyVecEnv(_fns(3))
+def _monitored(n: int):
+    """SB3's way: each env inside a Monitor (``make_vec_env``)."""
+    from stable_baselines3.common.monitor import Monitor
+
+    return [lambda: Monitor(gym.make(ID, **SHORT)) for _ in range(n)]
+
+
+def _clipped(n: int):
+    return _fns(n, "clipped")
+
+
+@pytest.mark.parametrize("fns", [_fns, _monitored, _clipped], ids=["make", "monitor", "clipped"])
+def test_sb3_threaded_vec_env_equals_dummy_vec_env(fns):
+    """Phased (the physics through the step pool, the wrappers' step after it: gym.make's stack,
+    SB3's Monitor) or whole steps on the threads (a wrapper that changes the action): the same
+    steps, ends, terminal observations and Monitor episodes as DummyVecEnv."""
+    threaded, dummy = ThreadedVecEnv(fns(3), num_threads=3), DummyVecEnv(fns(3))
+    assert threaded._phased == (fns is not _clipped)
     for venv in (threaded, dummy):
         venv.seed(11)
     oa, ob = threaded.reset(), dummy.reset()
@@ -99,8 +119,25 @@ def test_sb3_threaded_vec_env_equals_dummy_vec_env():
                 ended += 1
                 np.testing.assert_array_equal(ia["terminal_observation"], ib["terminal_observation"])
     assert ended >= 3
+    episodes = [(env.get_episode_rewards(), env.get_episode_lengths()) for env in threaded.envs
+                if hasattr(env, "get_episode_rewards")]
+    assert episodes == [(env.get_episode_rewards(), env.get_episode_lengths()) for env in dummy.envs
+                        if hasattr(env, "get_episode_rewards")]
     threaded.close()
     dummy.close()
+
+
+def test_a_wrapper_that_changed_the_action_after_the_physics_ran_is_an_error():
+    """The env's step, reached through its wrappers after a vector env ran its physics, checks that
+    the action it gets is the object the physics ran for."""
+    env = gym.make(ID, **SHORT).unwrapped
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    env._step_begin(action)
+    env._step_physics()
+    env._physics_ahead = action
+    with pytest.raises(RuntimeError, match="changed the action"):
+        env.step(action.copy())
 
 
 def test_bad_thread_counts_are_refused():
