@@ -2,9 +2,12 @@
 
 Both MuJoCo's ``mj_step`` and the force kernel (a compiled MuJoCo callback) run without Python's
 GIL, so the trains' physics, which is most of an env step, runs in parallel on the cores; the
-Python around it (observation, reward, ``info``) takes turns. Every env owns its MjData and its
-kernel arrays, and results are gathered in env order, so a batched run is bit-identical to N
-single envs with the same seeds (tested), whatever the thread timing.
+Python around it (observation, reward, ``info``) takes turns. On two threads or more the physics
+goes through ``physics.step_pool``: any thread steps any train, one ``mj_step`` at a time, so the
+helper threads take up what the calling thread leaves while it runs an env's Python. Every env owns
+its MjData and its kernel arrays, each train's steps run in order, and results are gathered in env
+order, so a batched run is bit-identical to N single envs with the same seeds (tested), whatever
+the thread timing.
 
 * ``ThreadedVectorEnv``: a ``gymnasium.vector.VectorEnv`` (Gymnasium 1.x semantics, autoreset
   ``NEXT_STEP`` by default, or ``SAME_STEP`` / ``DISABLED``), the vector entry point of every id:
@@ -167,9 +170,11 @@ def _stop_workers(workers: list[_Worker]) -> None:
 
 class TrainStepper:
     """Runs work for a list of envs on ``num_threads`` threads (the calling thread one of them) and
-    steps bare ``MonorailTrainEnv`` in phases: every env's checks and commands in turn, all the
-    trains' physics at once (no GIL held), then each env's observation, reward and ``info`` in env
-    order as its physics finishes, so the Python of one overlaps the physics of the others."""
+    steps ``MonorailTrainEnv`` (bare or in transparent wrappers: ``phased_env``) in phases: every
+    env's checks and commands in turn, all the trains' physics at once with no GIL held (through
+    ``physics.step_pool``, one physics step at a time, on two threads or more), and each env's
+    observation, reward and ``info`` on the calling thread as soon as its physics is done, so the
+    Python of one overlaps the physics of the others."""
 
     def __init__(self, envs: Sequence[Any], num_threads: int | None = None):
         self.envs = list(envs)
@@ -284,7 +289,7 @@ class TrainStepper:
     def step_simulators(self, simulators: Sequence[Any], n_steps: int) -> None:
         """``n_steps`` physics steps of each ``TrainSimulator`` through the step pool on this stepper's
         threads, with no Python between them (the vector env's physics alone: ``envs.bench``'s
-        ceiling); as ``sim.step(n_steps)`` for each, bit for bit."""
+        bare-physics figure); as ``sim.step(n_steps)`` for each, bit for bit."""
         if self._closed:
             raise RuntimeError("the stepper is closed: make a new vector env")
         rows = [(sim.model._address, sim.data._address, int(n_steps), j) for j, sim in enumerate(simulators)]
@@ -499,7 +504,7 @@ class ThreadedVectorEnv(SyncVectorEnv):
                 np.copy(self._terminations), np.copy(self._truncations), infos)
 
     def _step_phased(self, acts: list[Any]) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """The bare envs stepped in phases (``TrainStepper.step``), each env gathered into the batch as
+        """The monorail envs stepped in phases (``TrainStepper.step``), each env gathered into the batch as
         soon as it and every env before it have ended, so that most of the batch is built while the
         other threads still step physics."""
         mode = self.autoreset_mode
