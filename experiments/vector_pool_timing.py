@@ -1,7 +1,7 @@
 """The threaded vector step of 0.5.6 (the trains' physics shared out one physics step at a time,
 ``physics.step_pool``, and the batch built env by env as each end is done) against 0.5.5's (whole
 trains dealt out to the threads in turn, the batch built after the last end). Four trains on two
-threads, each beside a one-env vector, with the bare-physics ceiling, all in turn in one process.
+threads, each beside a one-env vector, with the bare physics' own speedup, all in turn in one process.
 
     python experiments/vector_pool_timing.py [--id MonorailTrain-v0] [--num-envs 4] [--threads 2]
                                              [--steps 200] [--rounds 8]
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         alone, together = _physics_ceiling(simulators, variants["0.5.6 step pool"]._stepper,
                                            args.steps * first.frame_skip, first.frame_skip)
         ceilings.append(args.num_envs * alone / together)
-    print(f"bare physics of {args.num_envs} trains on {args.threads} threads (the ceiling): "
+    print(f"bare physics of {args.num_envs} trains on {args.threads} threads against one alone: "
           f"{statistics.median(ceilings):.2f} (rounds {', '.join(f'{c:.2f}' for c in ceilings)})")
     for name in ("0.5.6 step pool", "0.5.5 whole trains"):
         speedups = [args.num_envs * one / mine for one, mine in zip(us["one env"], us[name], strict=True)]

@@ -218,20 +218,25 @@ class TrainStepper:
         With two threads or more and no env to reset, the physics goes through the step pool
         (``_step_pooled``); a step that resets an env deals whole envs out to the threads."""
         reset = [False] * len(self.envs) if reset is None else list(reset)
+        self._phased_envs()
+        if self.num_threads > 1 and not any(reset):
+            return self._step_pooled(actions, finish)
+        return self._step_dealt(actions, reset, finish)
+
+    def _phased_envs(self) -> list[Any]:
+        """The ``MonorailTrainEnv`` in each env (``phased_env``), found on the first step."""
         if self._bare is None:
             bare = [phased_env(env) for env in self.envs]
             if any(b is None for b in bare):
                 raise TypeError("TrainStepper.step steps MonorailTrainEnv, bare or inside transparent wrappers "
                                 "(envs.vector.phased_env); run other envs' step with map()")
             self._bare = bare
-        if self.num_threads > 1 and not any(reset):
-            return self._step_pooled(actions, finish)
-        return self._step_dealt(actions, reset, finish)
+        return self._bare
 
     def _end(self, i: int, action: Any) -> Any:
         """Env i's end once its physics is done: the bare env's ``_step_end``, or its wrappers' ``step``
         (which reach the bare env's ``step`` and get that end: ``MonorailTrainEnv._physics_ahead``)."""
-        env, bare = self.envs[i], self._bare[i]  # type: ignore[index]
+        env, bare = self.envs[i], self._phased_envs()[i]
         if env is bare:
             return bare._step_end()
         bare._physics_ahead = action
@@ -244,7 +249,7 @@ class TrainStepper:
                     finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
         """``step`` with whole envs dealt out to the threads in turn (0.5.5's way): every env's begin,
         its physics (or reset) on its thread, then its end on the calling thread in env order."""
-        bare: list[Any] = self._bare  # type: ignore[assignment]
+        bare = self._phased_envs()
         for i, env in enumerate(bare):
             if not reset[i]:
                 env._step_begin(actions[i])
@@ -268,7 +273,7 @@ class TrainStepper:
         the helpers carry on with what it let go. Each env's result is the same as its own ``step``'s."""
         if self._closed:
             raise RuntimeError("the stepper is closed: make a new vector env")
-        bare: list[Any] = self._bare  # type: ignore[assignment]
+        bare = self._phased_envs()
         for env, action in zip(bare, actions, strict=True):
             env._step_begin(action)
         rows, envs_jobs = [], []
