@@ -81,6 +81,41 @@ def bogie_with_tyres(bogie) -> tuple[float, np.ndarray, np.ndarray]:
     return mass, com, inertia
 
 
+#: Products of inertia below this fraction of the trace are rounding (the tyres sit symmetrically
+#: about the bogie's centre planes): a kernel-spin bogie's inertia is then written diagonal.
+DIAGONAL_INERTIA_RTOL = 1e-12
+
+
+def bogie_body_origin_m(bogie, spin_in_kernel: bool) -> np.ndarray:
+    """Where the bogie's MuJoCo body frame sits in the layout's bogie frame (m): at the centre of
+    mass of the bogie with its tyres when the kernel holds the spins, else at the layout's origin.
+
+    Why: a free body whose frame is its principal inertial frame is one of MuJoCo's "simple" bodies
+    (``body_simple``): its block of the mass matrix is diagonal, so ``mj_crb``, ``mj_factorM`` and
+    the solves skip it, and the skeleton's ``mj_step`` takes about three quarters of its time with
+    the frame at the layout origin (the same rigid body: only the point its pose names moves). Every
+    bogie-frame point (tyre centres, attachment points, geoms) is written relative to this origin.
+    """
+    return bogie_with_tyres(bogie)[1] if spin_in_kernel else np.zeros(3)
+
+
+def _kernel_bogie_inertial(bogie, origin: np.ndarray) -> str:
+    """The kernel-spin bogie's ``<inertial>`` in its body frame (whose origin is ``origin`` in the
+    layout's bogie frame): diagonal when the products of inertia are rounding, so that with the
+    origin at the centre of mass the body is simple; full otherwise."""
+    mass, com, inertia = bogie_with_tyres(bogie)
+
+    def exact(x) -> str:  # every digit: the body is the sum bogie_with_tyres makes
+        return " ".join(repr(float(a)) for a in x)
+
+    pos = exact(com - origin)
+    off = max(abs(inertia[0, 1]), abs(inertia[0, 2]), abs(inertia[1, 2]))
+    if off <= DIAGONAL_INERTIA_RTOL * float(np.trace(inertia)):
+        return f'<inertial pos="{pos}" mass="{mass!r}" diaginertia="{exact(np.diag(inertia))}"/>'
+    full = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2])
+    return f'<inertial pos="{pos}" mass="{mass!r}" fullinertia="{exact(full)}"/>'
+
+
 @dataclass
 class KernelTables:
     """Element tables and names, in the kernel's column layouts (see physics.kernel)."""
@@ -163,23 +198,24 @@ def build_mjcf(layout: TrainLayout, sim_dt_s: float, beam_length_m: float = 0.0,
                          f'size="{half_len:.6g} {_BODY_VISUAL_WIDTH_M / 2} {hz:.6g}" rgba="{_BODY_RGBA}"/>')
             lines.append("    </body>")
         for bogie in car.bogies:
-            lines.append(f'    <body name="{bogie.name}" pos="{x_c + bogie.x_in_car_m:.9g} 0 {bogie.z_m:.9g}">')
+            origin = bogie_body_origin_m(bogie, tyre_spin == "kernel")
+            pos = np.array([x_c + bogie.x_in_car_m, 0.0, bogie.z_m]) + origin  # the bogie starts level
+            lines.append(f'    <body name="{bogie.name}" pos="{_v(pos)}">')
             lines.append(f'      <freejoint name="{bogie.name}_free"/>')
             if tyre_spin == "kernel":
-                mass, com, inertia = bogie_with_tyres(bogie)
-                full = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2])
-                lines.append(f'      <inertial pos="{_v(com)}" mass="{mass:.12g}" fullinertia="{_v(full)}"/>')
+                lines.append(f"      {_kernel_bogie_inertial(bogie, origin)}")
             else:
                 lines.append(f'      <inertial pos="0 0 0" mass="{bogie.mass_kg:.9g}" '
                              f'diaginertia="{_v(bogie.inertia_kgm2)}"/>')
-            lines.append(f'      <geom type="box" size="1.2 0.6 0.15" rgba="{_BOGIE_RGBA}"/>')
+            lines.append(f'      <geom type="box" pos="{_v(-origin)}" size="1.2 0.6 0.15" rgba="{_BOGIE_RGBA}"/>')
             for tyre in bogie.tyres:
                 spin_axis = "0 1 0" if tyre.kind == RUNNING else "0 0 1"
                 tyre_inertia = tyre_inertia_in_bogie(tyre)
                 zaxis = "0 1 0" if tyre.kind == RUNNING else "0 0 1"
                 if tyre_spin == "kernel":  # drawn on the bogie; it does not turn in the picture
+                    centre = np.asarray(tyre.position_in_bogie_m) - origin
                     lines.append(f'      <geom name="{tyre.name}" type="cylinder" size="{tyre.radius_m:.6g} 0.12" '
-                                 f'pos="{_v(tyre.position_in_bogie_m)}" zaxis="{zaxis}" rgba="{_TYRE_RGBA}"/>')
+                                 f'pos="{_v(centre)}" zaxis="{zaxis}" rgba="{_TYRE_RGBA}"/>')
                     continue
                 lines.append(f'      <body name="{tyre.name}" pos="{_v(tyre.position_in_bogie_m)}">')
                 lines.append(f'        <joint name="{tyre.name}_spin" type="hinge" axis="{spin_axis}"/>')
@@ -418,6 +454,7 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
         sink = car.sink_m
         for bogie in car.bogies:
             bb = body(bogie.name)
+            origin = bogie_body_origin_m(bogie, all(body(tyre.name) < 0 for tyre in bogie.tyres))
             b_index = len(bogie_names)
             bogie_i.append((bb, dof(bb)))
             bogie_names.append(bogie.name)
@@ -440,17 +477,19 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
                 row[K.TF_CALPHA], row[K.TF_CKAPPA] = tc.cornering_stiffness_Nprad, tc.longitudinal_slip_stiffness_N
                 row[K.TF_MU], row[K.TF_FRR] = tc.friction_coefficient, tc.rolling_resistance_coefficient
                 row[K.TF_ROLL_RADIUS] = tyre.rolling_radius_m
-                row[K.TF_POS:K.TF_POS + 3] = tyre.position_in_bogie_m
+                row[K.TF_POS:K.TF_POS + 3] = np.asarray(tyre.position_in_bogie_m) - origin  # body frame
                 row[K.TF_SPIN_INERTIA] = tyre.spin_inertia_kgm2
                 tyre_f.append(row)
                 tyre_names.append(tyre.name)
             xb = bogie.x_in_car_m
             cb = car_part(car, xb)
 
-            def pts(height_m: float, y: float = 0.0, _bz=bogie.z_m, _xb=xb, _sink=sink, _cz=car.body_z_m):
-                """Attachment points (bogie frame, body frame) of an element at a height above the beam."""
+            def pts(height_m: float, y: float = 0.0, _bz=bogie.z_m, _xb=xb, _sink=sink, _cz=car.body_z_m,
+                    _o=origin):
+                """Attachment points (bogie body frame, car body frame) of an element at a height above
+                the beam."""
                 zw = height_m - _sink
-                return (0.0, y, zw - _bz), (_xb, y, zw - _cz)
+                return (-_o[0], y - _o[1], zw - _bz - _o[2]), (_xb, y, zw - _cz)
 
             share = car.body_mass_kg * g / 4
             for side, lab in ((1, "l"), (-1, "r")):

@@ -26,7 +26,7 @@ from ..vehicle.flexible import REAR_HALF_SUFFIX
 from ..vehicle.layout import GRAVITY_MPS2, GUIDE, RUNNING, STABILIZING, build_layout
 from . import callback
 from . import kernel as K
-from .assembly import SPIN_SIGN_EPS_RADPS, build_mjcf, build_tables
+from .assembly import SPIN_SIGN_EPS_RADPS, bogie_body_origin_m, build_mjcf, build_tables
 from .readout import all_finite, take_mean_squares
 
 #: Clear beam behind the tail car at the start, and ahead of the head car at the end (m).
@@ -339,19 +339,25 @@ class TrainSimulator:
             return p, vecs[0], vecs[1], vecs[2], kappa
         return a.position_m[i], a.tangent[i], a.lateral[i], a.normal[i], float(a.curvature_1pm[i])
 
-    def _pose_free_body(self, body_name: str, s: float, height: float, v: float) -> None:
+    def _pose_free_body(self, body_name: str, s: float, height: float, v: float,
+                        origin: np.ndarray | None = None) -> None:
+        """A free body's frame placed ``height`` above the beam at arc length ``s`` and aligned with
+        the beam there, moving along it at ``v``; ``origin`` (its own frame, m) moves the body's
+        MuJoCo frame off that point (a kernel-spin bogie's is at its centre of mass)."""
         m, d = self.model, self.data
         body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name)
         jnt = m.body_jntadr[body]
         qa, va = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
         p, tan, lat, nor, kappa = self._frame(s)
         rot = np.column_stack([tan, lat, nor])
-        d.qpos[qa:qa + 3] = p + height * nor
+        omega = v * kappa * nor
+        offset = np.zeros(3) if origin is None else rot @ origin
+        d.qpos[qa:qa + 3] = p + height * nor + offset
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, rot.ravel())
         d.qpos[qa + 3:qa + 7] = quat
-        d.qvel[va:va + 3] = v * tan
-        d.qvel[va + 3:va + 6] = rot.T @ (v * kappa * nor)
+        d.qvel[va:va + 3] = v * tan + np.cross(omega, offset)
+        d.qvel[va + 3:va + 6] = rot.T @ omega
 
     def _pose_train(self) -> None:
         """Place every body at its static-equilibrium height along the beam, moving at the set speed."""
@@ -365,13 +371,15 @@ class TrainSimulator:
                 self._pose_free_body(car.name + REAR_HALF_SUFFIX, s_car, car.body_z_m, v)
             self.outputs["car_out"][c_row, K.CO_S] = s_car
             for bogie in car.bogies:
-                self._pose_free_body(bogie.name, s_car + bogie.x_in_car_m, bogie.z_m, v)
+                self._pose_free_body(bogie.name, s_car + bogie.x_in_car_m, bogie.z_m, v,
+                                     bogie_body_origin_m(bogie, self.spin_in_kernel))
         for cp in lay.couplers:
             self._pose_free_body(cp.name, s_head - cp.s_offset_m, cp.z_m, v)
         for b, name in enumerate(t.bogie_names):
             car = lay.cars[int(name.split("_")[0][3:])]
             bogie = next(bg for bg in car.bogies if bg.name == name)
-            self.scratch[K.SC_BOGIE_S0 + b] = s_head - car.s_offset_m + bogie.x_in_car_m
+            origin_x = bogie_body_origin_m(bogie, self.spin_in_kernel)[0]
+            self.scratch[K.SC_BOGIE_S0 + b] = s_head - car.s_offset_m + bogie.x_in_car_m + origin_x
         # tyres rolling without slip at the set speed
         mujoco.mj_kinematics(self.model, self.data)
         tyres = [ty for car in lay.cars for bg in car.bogies for ty in bg.tyres]

@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import llvmlite.binding as llvm
 import numpy as np
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -44,19 +45,42 @@ def test_the_kernel_formulation_rides_the_same_trajectory_closely():
         assert (np.abs(now[key] - reference[key]) / scale).max() < 0.01, key
 
 
-def test_observations_are_bit_identical_to_0_3_0_with_the_kernel_formulation():
+def test_the_kernel_formulation_stays_within_the_euler_steps_error_of_0_3_0():
     """The refactors since 0.3.0 (env settings and step statistics, one irregularity type, the
     kernel's declared interface, named tyre kinds, 0.5.4's square-root-free friction saturation)
-    left the default formulation alone: 0.3.0's trajectory (recorded at 92174bd), its observations
-    bit for bit. Rewards agree to 1e-9, as in the 0.2.0 test: they sum the kernel's
-    weighted-acceleration accumulators, whose last bits follow the compiler's (fast-math) scheduling
-    of the whole kernel (bit for bit until 0.5.3; 0.5.4's edit of the slip forces, which changes no
-    tyre force, moved MonorailTrain-v1's by 1e-12 of their scale)."""
+    left the default formulation's observations bit for bit as 0.3.0 recorded them (92174bd) until
+    0.5.6. 0.5.7 put each kernel-spin bogie's MuJoCo frame at its centre of mass: the same rigid
+    body, which moves the discrete trajectory by the explicit Euler step's first-order error only
+    (tests/physics/test_assembly.py: the two differ half as much at half the step). Observations
+    and rewards stay within a tenth of the formulations' own 1 % tolerance of 0.3.0's."""
     reference = np.load(DATA / "trajectory_0.3.0.npz")
     now = _maker().record({})
     assert set(now) == set(reference.files)
     for key in reference.files:
-        if key.endswith("_obs"):
+        scale = np.abs(reference[key]).max(axis=0) + 1e-9
+        assert (np.abs(now[key] - reference[key]) / scale).max() < 1e-3, key
+
+
+def test_observations_are_bit_identical_to_0_5_7_with_the_kernel_formulation():
+    """0.5.7's default-formulation trajectory (trajectory_0.5.7.npz, recorded by the commit that
+    added it, with the bogie frames at their centres of mass): observations bit for bit; rewards to
+    1e-9, as above (the kernel's weighted-acceleration accumulators follow the compiler's
+    scheduling of the whole kernel). Bit for bit on the CPU kind that recorded it (its LLVM name is
+    in the file): numba compiles the kernel for the host, and fast-math code differs in its last
+    bits between instruction sets (on an Intel Xeon and an AMD EPYC (znver3) VM one float32
+    observation of 5 904 differed by one unit in the last place). Elsewhere the observations are
+    held to 1e-6 of their scale, a few float32 units and a hundredth of what 0.5.7's own change
+    moved them by (1.2e-4)."""
+    reference = np.load(DATA / "trajectory_0.5.7.npz")
+    now = _maker().record({})
+    recorded = set(reference.files) - {"host_cpu"}
+    assert set(now) == recorded
+    same_cpu = str(reference["host_cpu"]) == llvm.get_host_cpu_name()
+    for key in recorded:
+        if key.endswith("_obs") and same_cpu:
             np.testing.assert_array_equal(now[key], reference[key], err_msg=key)
+        elif key.endswith("_obs"):
+            scale = np.abs(reference[key]).max(axis=0) + 1e-9
+            assert (np.abs(now[key] - reference[key]) / scale).max() < 1e-6, key
         else:
             np.testing.assert_allclose(now[key], reference[key], rtol=1e-9, atol=1e-12, err_msg=key)
