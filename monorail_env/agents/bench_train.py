@@ -3,11 +3,12 @@
 The same learner on both (PPO, ``MlpPolicy``, 4 envs, one torch thread, ``n_steps`` per env per
 update), timed over ``--timesteps`` env steps after a first update that is not timed (it compiles
 and fills caches): the monorail id with the threaded vec env (``envs.vector_sb3.ThreadedVecEnv``,
-``monorail train --vec-env threaded``) and with SB3's ``DummyVecEnv`` (``monorail train``'s
-default), HalfCheetah-v5 with ``DummyVecEnv`` (its fastest here: a step costs less than a thread
-hand-off). The monorail envs are made with ``--info-level``, by default what ``monorail train``
-learns on (``agents.train.TRAINING_INFO_LEVEL``). The three take turns, one update each per
-round. Prints steps/s and the ratio, the median of the rounds'.
+what ``monorail train`` steps two envs or more with on two cores or more) and with SB3's
+``DummyVecEnv`` (``monorail train --vec-env dummy``), HalfCheetah-v5 with ``DummyVecEnv`` (its
+fastest here: a step costs less than a thread hand-off). The monorail envs are made with
+``--info-level``, by default what ``monorail train`` learns on (``agents.train.TRAINING_INFO_LEVEL``).
+The three take turns, one update each per round. Prints steps/s and the ratio, the median of the
+rounds'.
 """
 
 from __future__ import annotations

@@ -183,17 +183,30 @@ def env_kwargs_for_vec_env(env_kwargs: dict[str, Any], vec_env: str) -> dict[str
     return dict(env_kwargs)
 
 
-#: SB3 vec envs ``monorail train`` can step its envs with: in turn, on threads (the same numbers,
-#: envs/vector_sb3.py; pays on many cores), or in processes.
-VEC_ENVS = ("dummy", "threaded", "subproc")
+#: SB3 vec envs ``monorail train`` can step its envs with: "auto" (see ``resolve_vec_env``), in
+#: turn (DummyVecEnv), on threads (ThreadedVecEnv, envs/vector_sb3.py: the same numbers bit for
+#: bit), or in processes (SubprocVecEnv).
+VEC_ENVS = ("auto", "dummy", "threaded", "subproc")
+
+
+def resolve_vec_env(vec_env: str, n_envs: int, cpu_count: int | None = None) -> str:
+    """The vec env that ``vec_env`` stands for with ``n_envs`` envs on ``cpu_count`` cores (default:
+    this machine's): "auto" is "threaded" with two envs or more on two cores or more, else "dummy"
+    (the threaded one gives DummyVecEnv's numbers bit for bit, faster wherever a second core can
+    step the physics: docs/scaling.md §4); the others stand for themselves."""
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env = {vec_env!r}: allowed values are {list(VEC_ENVS)}")
+    if vec_env != "auto":
+        return vec_env
+    cores = os.cpu_count() if cpu_count is None else cpu_count
+    return "threaded" if n_envs >= 2 and (cores or 1) >= 2 else "dummy"
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], subproc: bool = False,
-              env_wrapper: Any = None, per_car: bool | dict[str, Any] = False, vec_env: str = "dummy"):
+              env_wrapper: Any = None, per_car: bool | dict[str, Any] = False, vec_env: str = "auto"):
     """A VecEnv of ``n_envs`` envs (``vec_env``: one of ``VEC_ENVS``; ``subproc=True`` is "subproc");
     with ``per_car`` one of their cars per sub-env (``PerCarVecEnv``, whose trains step on threads)."""
-    if vec_env not in VEC_ENVS:
-        raise ValueError(f"vec_env = {vec_env!r}: allowed values are {list(VEC_ENVS)}")
+    vec_env = resolve_vec_env(vec_env, n_envs)
     subproc = subproc or vec_env == "subproc"
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -415,7 +428,7 @@ def held_out_reference(controller: str, seed: int, episodes: int, env_id: str = 
 def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, seed: int = 0,
           conf_file: str | None = None, n_envs: int | None = None, eval_freq: int = 10_000,
           eval_episodes: int = 3, save_freq: int = 50_000, subproc: bool = False, progress: bool = True,
-          vec_env: str = "dummy",
+          vec_env: str = "auto",
           extra_env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """Train and save; returns the train_info record."""
     import stable_baselines3 as sb3
@@ -435,6 +448,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     env_wrapper = hp.get("env_wrapper")
     per_car = hp.get("per_car", False)  # true, or a mapping of PerCarVecEnv options
     learn_kwargs = training_env_kwargs(env_kwargs, per_car, bool(hp.get("lagrangian")))
+    vec_env = "subproc" if subproc else resolve_vec_env(vec_env, n)
     env = make_envs(env_id, n, seed, learn_kwargs, subproc, env_wrapper, per_car, vec_env=vec_env)
     eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, env_kwargs, env_wrapper=env_wrapper, per_car=per_car)
     # per car: every car is a sub-env, so SB3 counts car-steps; budgets and the curve count train steps
@@ -511,6 +525,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
             {"env_id": env_id, "env_kwargs": env_kwargs, "env_wrapper": env_wrapper, "per_car": per_car}, indent=2))
         info = {
             "algo": algo, "env_id": env_id, "timesteps": total, "seed": seed, "n_envs": n,
+            "vec_env": "per_car" if per_car else vec_env,
             "wall_time_s": wall, "steps_per_s": total / wall, "command": " ".join(sys.argv),
             "training_info_level": learn_kwargs.get("info_level", _default_info_level()),
             "resumed_from": resume_from[0].name if resume_from is not None else None,
@@ -659,8 +674,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-episodes", type=int, default=3)
     parser.add_argument("--save-freq", type=int, default=50_000, help="env steps between checkpoints")
     parser.add_argument("--subproc", action="store_true", help="SubprocVecEnv (spawn): --vec-env subproc")
-    parser.add_argument("--vec-env", choices=VEC_ENVS, default="dummy",
-                        help="step the envs in turn (dummy), on threads (threaded: pays on many cores) or in processes")
+    parser.add_argument("--vec-env", choices=VEC_ENVS, default="auto",
+                        help="step the envs in turn (dummy), on threads (threaded: the same numbers), in processes "
+                             "(subproc), or auto: threaded with two envs or more on two cores or more, else dummy")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     out = Path(args.out or f"runs/train/{args.algo}_{args.env}_{args.seed}")

@@ -17,6 +17,7 @@ from monorail_env.agents.train import (
     _safe_eval,
     env_kwargs_for_vec_env,
     load_hyperparams,
+    resolve_vec_env,
     tensorboard_log,
     train,
     training_env_kwargs,
@@ -72,6 +73,39 @@ def test_envs_in_processes_step_their_twin_in_turn_unless_told():
     for vec_env in ("dummy", "threaded"):  # in one process the env (or the threaded stepper) decides
         assert env_kwargs_for_vec_env(kwargs, vec_env) == kwargs
     assert kwargs == {"n_cars": 2}
+
+
+def test_auto_steps_two_envs_or_more_on_threads_where_there_are_two_cores():
+    assert resolve_vec_env("auto", 4, cpu_count=2) == "threaded"
+    assert resolve_vec_env("auto", 1, cpu_count=16) == "dummy"  # one env: nothing to overlap
+    assert resolve_vec_env("auto", 4, cpu_count=1) == "dummy"  # one core: threads only take turns
+    for name in ("dummy", "threaded", "subproc"):
+        assert resolve_vec_env(name, 4, cpu_count=1) == name
+    with pytest.raises(ValueError, match=r"vec_env = 'threads': allowed values are \['auto'"):
+        resolve_vec_env("threads", 4)
+
+
+def test_training_on_threads_learns_what_training_in_turn_does(tmp_path):
+    """``monorail train``'s default steps its envs on threads where it can: the same learning, bit for
+    bit, as DummyVecEnv (the same rollouts, so the same updates)."""
+    import yaml
+    from stable_baselines3 import PPO
+
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v1": {
+        "env_kwargs": {"episode_duration": 0.5}, "n_envs": 2, "policy": "MlpPolicy", "n_steps": 32,
+        "batch_size": 32, "n_epochs": 2}}))
+    params = {}
+    for vec_env in ("dummy", "threaded"):
+        out = tmp_path / vec_env
+        info = train("ppo", "MonorailSingleCar-v1", out, conf_file=str(conf), timesteps=192, seed=1, eval_freq=10**6,
+                     eval_episodes=1, save_freq=10**6, progress=False, vec_env=vec_env)
+        assert info["vec_env"] == vec_env
+        params[vec_env] = PPO.load(out / "model.zip", device="cpu").policy.state_dict()
+    assert list(params["dummy"]) == list(params["threaded"])
+    for key, value in params["dummy"].items():
+        np.testing.assert_array_equal(value.numpy(), params["threaded"][key].numpy(), err_msg=key)
+    assert not np.array_equal(params["dummy"]["action_net.weight"].numpy(), 0.0)
 
 
 def test_zoo_entries_load_and_strings_are_evaluated_safely():
