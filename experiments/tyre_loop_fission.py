@@ -25,6 +25,7 @@ import time
 
 import numba as nb
 import numpy as np
+from kernel_sections import _tyres as _one_pass  # the script beside this one: kernel._tyres in a loop
 
 from monorail_env.bench import bench_simulator
 from monorail_env.physics import kernel as K
@@ -196,16 +197,6 @@ def _force_pass(xpos, tyre_i, tyre_f, bogie_i, gp, scratch, tyre_out, wrench, dt
         tyre_out[t, TO_RADIAL] = fn
         tyre_out[t, TO_SIDE] = fs
         tyre_out[t, TO_LONG] = fl
-
-
-@nb.njit(fastmath=True, error_model="numpy")
-def _one_pass(n, a):
-    xpos, xmat, xipos, qvel, qfrc, tyre_i, tyre_f, bogie_i = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
-    gp, frames, profiles, scratch, tyre_out, car_out, wrench = a[14], a[15], a[16], a[17], a[18], a[21], a[27]
-    for _ in range(n):
-        K._tyres(xpos, xmat, xipos, qvel, qfrc, tyre_i, tyre_f, bogie_i, gp, frames, profiles, scratch, tyre_out,
-                 car_out, wrench, gp[K.GP_TRACK_DS], gp[K.GP_PROF_DS], gp[K.GP_HALF_WIDTH], gp[K.GP_SLIP_FLOOR],
-                 gp[K.GP_DT], 1.0)
 
 
 @nb.njit(fastmath=True, error_model="numpy")
