@@ -20,6 +20,12 @@ def _maker():
     return module
 
 
+def _gap_over_scale(now: np.ndarray, reference: np.ndarray) -> float:
+    """The largest difference of two recorded trajectories, each column over its largest magnitude."""
+    scale = np.abs(reference).max(axis=0) + 1e-9
+    return float((np.abs(now - reference) / scale).max())
+
+
 def test_observations_are_bit_identical_to_0_2_0_with_its_tyre_formulation():
     """The refactors since 0.2.0 left its physics alone: with the hinged tyres (``tyre_spin="mujoco"``)
     the same seeds and actions give the same observations bit for bit. Rewards agree to 1e-9: they
@@ -41,8 +47,7 @@ def test_the_kernel_formulation_rides_the_same_trajectory_closely():
     reference = np.load(DATA / "trajectory_0.2.0.npz")
     now = _maker().record({})
     for key in (k for k in reference.files if k.endswith("_obs")):
-        scale = np.abs(reference[key]).max(axis=0) + 1e-9
-        assert (np.abs(now[key] - reference[key]) / scale).max() < 0.01, key
+        assert _gap_over_scale(now[key], reference[key]) < 0.01, key
 
 
 def test_the_kernel_formulation_stays_within_the_euler_steps_error_of_0_3_0():
@@ -57,8 +62,7 @@ def test_the_kernel_formulation_stays_within_the_euler_steps_error_of_0_3_0():
     now = _maker().record({})
     assert set(now) == set(reference.files)
     for key in reference.files:
-        scale = np.abs(reference[key]).max(axis=0) + 1e-9
-        assert (np.abs(now[key] - reference[key]) / scale).max() < 1e-3, key
+        assert _gap_over_scale(now[key], reference[key]) < 1e-3, key
 
 
 def test_observations_are_bit_identical_to_0_5_7_with_the_kernel_formulation():
@@ -80,7 +84,6 @@ def test_observations_are_bit_identical_to_0_5_7_with_the_kernel_formulation():
         if key.endswith("_obs") and same_cpu:
             np.testing.assert_array_equal(now[key], reference[key], err_msg=key)
         elif key.endswith("_obs"):
-            scale = np.abs(reference[key]).max(axis=0) + 1e-9
-            assert (np.abs(now[key] - reference[key]) / scale).max() < 1e-6, key
+            assert _gap_over_scale(now[key], reference[key]) < 1e-6, key
         else:
             np.testing.assert_allclose(now[key], reference[key], rtol=1e-9, atol=1e-12, err_msg=key)
