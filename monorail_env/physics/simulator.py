@@ -364,6 +364,7 @@ class TrainSimulator:
         lay, sc, t = self.layout, self.scenario, self.tables
         v = sc.speed_mps
         s_head = self.start_s_m
+        bogie_s = {}  # each bogie body's arc length, its frame's origin included
         for c_row, car in enumerate(lay.cars):
             s_car = s_head - car.s_offset_m
             self._pose_free_body(car.name, s_car, car.body_z_m, v)
@@ -371,15 +372,13 @@ class TrainSimulator:
                 self._pose_free_body(car.name + REAR_HALF_SUFFIX, s_car, car.body_z_m, v)
             self.outputs["car_out"][c_row, K.CO_S] = s_car
             for bogie in car.bogies:
-                self._pose_free_body(bogie.name, s_car + bogie.x_in_car_m, bogie.z_m, v,
-                                     bogie_body_origin_m(bogie, self.spin_in_kernel))
+                origin = bogie_body_origin_m(bogie, self.spin_in_kernel)
+                self._pose_free_body(bogie.name, s_car + bogie.x_in_car_m, bogie.z_m, v, origin)
+                bogie_s[bogie.name] = s_car + bogie.x_in_car_m + origin[0]
         for cp in lay.couplers:
             self._pose_free_body(cp.name, s_head - cp.s_offset_m, cp.z_m, v)
         for b, name in enumerate(t.bogie_names):
-            car = lay.cars[int(name.split("_")[0][3:])]
-            bogie = next(bg for bg in car.bogies if bg.name == name)
-            origin_x = bogie_body_origin_m(bogie, self.spin_in_kernel)[0]
-            self.scratch[K.SC_BOGIE_S0 + b] = s_head - car.s_offset_m + bogie.x_in_car_m + origin_x
+            self.scratch[K.SC_BOGIE_S0 + b] = bogie_s[name]
         # tyres rolling without slip at the set speed
         mujoco.mj_kinematics(self.model, self.data)
         tyres = [ty for car in lay.cars for bg in car.bogies for ty in bg.tyres]
