@@ -128,10 +128,12 @@ _DAMPER_MODES = [  # two passes: the passive dampers, then the MR ones
 #: The whole kernel (``compute_forces``) with the tyre loop's rewrites together (``--whole``).
 WHOLE_KERNEL_VARIANTS: dict[str, tuple[list[tuple[str, str]], bool]] = {
     "per-kind passes and series": (_SPIN_CONSTANT + _PER_KIND + _SERIES, True),
-    "that, and per-class bushings, per-mode dampers": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _BUSHING_CLASSES
+    "that, and no libm calls in tyres or dampers (timing only)": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _NO_CALLS
+                                                                  + _NO_MR_CALLS, False),
+    "per-kind, series, per-class bushings, per-mode dampers": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _BUSHING_CLASSES
                                                        + _DAMPER_MODES, True),
-    "that, and no libm calls in tyres or dampers": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _BUSHING_CLASSES
-                                                    + _DAMPER_MODES + _NO_CALLS + _NO_MR_CALLS, False),
+    "that, and no libm calls (timing only)": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _BUSHING_CLASSES
+                                              + _DAMPER_MODES + _NO_CALLS + _NO_MR_CALLS, False),
 }
 
 
@@ -227,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     base = samples[reference]
     for name, us in samples.items():
         ratios = [x / y for x, y in zip(us, base, strict=True)]
-        print(f"{name:44s} median {statistics.median(us):6.2f} us per call, {statistics.median(ratios):.3f} of "
+        print(f"{name:58s} median {statistics.median(us):6.2f} us per call, {statistics.median(ratios):.3f} of "
               f"{reference} (faster in {sum(r < 1 for r in ratios)} of {len(ratios)} rounds)")
     return 0
 
