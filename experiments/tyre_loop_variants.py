@@ -125,15 +125,15 @@ _DAMPER_MODES = [  # two passes: the passive dampers, then the MR ones
      "    _damper_pass(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt, False)\n"
      "\n\n#: The kernel's arrays in compute_forces' argument order"),
 ]
+_BEST_TYRES = _SPIN_CONSTANT + _PER_KIND + _SERIES  # the tyre loop's physics-preserving rewrites together
+_WITH_CLASSES = _BEST_TYRES + _BUSHING_CLASSES + _DAMPER_MODES
+_STAND_INS = _NO_CALLS + _NO_MR_CALLS
 #: The whole kernel (``compute_forces``) with the tyre loop's rewrites together (``--whole``).
 WHOLE_KERNEL_VARIANTS: dict[str, tuple[list[tuple[str, str]], bool]] = {
-    "per-kind passes and series": (_SPIN_CONSTANT + _PER_KIND + _SERIES, True),
-    "that, and no libm calls in tyres or dampers (timing only)": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _NO_CALLS
-                                                                  + _NO_MR_CALLS, False),
-    "per-kind, series, per-class bushings, per-mode dampers": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _BUSHING_CLASSES
-                                                       + _DAMPER_MODES, True),
-    "that, and no libm calls (timing only)": (_SPIN_CONSTANT + _PER_KIND + _SERIES + _BUSHING_CLASSES
-                                              + _DAMPER_MODES + _NO_CALLS + _NO_MR_CALLS, False),
+    "per-kind passes and series": (_BEST_TYRES, True),
+    "that, and no libm calls in tyres or dampers (timing only)": (_BEST_TYRES + _STAND_INS, False),
+    "per-kind, series, per-class bushings, per-mode dampers": (_WITH_CLASSES, True),
+    "that, and no libm calls (timing only)": (_WITH_CLASSES + _STAND_INS, False),
 }
 
 
