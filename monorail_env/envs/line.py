@@ -15,7 +15,10 @@ The reward and the v1 observations are ``MonorailTrainEnv``'s; added, each an op
   car, ``observe_load``): what the vehicle bus carries (load weighing);
 * ``route_preview`` (``observe_route_preview``): the route map's curvature (1/m, + left) and cant
   (rad, the beam's signed roll: + lifts the left side) at the head car's position plus each of
-  ``preview_distances_m``, curvatures first.
+  ``preview_distances_m``, curvatures first. ``route_preview_at="each_car"`` gives every car its own
+  preview from its own position instead (``car{c}_route_curvature_...``, car by car), which is what
+  one controller per car reads (``per_car.MonorailPerCarEnv`` gives each agent its car's channels and
+  the train's shared ones, such as ``speed_mps``).
 
 An episode also ends (truncated, ``"station_stop"``) when the planned speed at the head car falls
 below the line's ``min_episode_speed_kmh`` on the approach to a station; windows start where the
@@ -53,6 +56,8 @@ LINE_RESET_OPTIONS = ("route", "route_seed", "window_start_m", "load_cases", "tr
 LINE_OWNED = ("speed_kmh", "load_case", "track_class", "track")
 #: A window leaves at least this much running time after settling before a station stop ends it (s).
 MIN_RUN_AFTER_SETTLE_S = 5.0
+#: Where the route preview is read: ahead of the head car (one block), or ahead of each car (a block per car).
+PREVIEW_AT = ("head_car", "each_car")
 #: Default preview distances ahead of the head car (m).
 PREVIEW_DISTANCES_M = (0.0, 10.0, 20.0, 40.0)
 #: Generated routes kept per env (a route is rebuilt from its seed when it falls out).
@@ -92,6 +97,7 @@ class MonorailLineEnv(MonorailTrainEnv):
         observe_load: bool = True,
         observe_route_preview: bool = True,
         preview_distances_m: Sequence[float] = PREVIEW_DISTANCES_M,
+        route_preview_at: str = "head_car",
         observe_speed: bool = True,
         episode_duration: float = 25.0,
         **kwargs: Any,
@@ -114,6 +120,9 @@ class MonorailLineEnv(MonorailTrainEnv):
             raise ValueError(f"preview_distances_m = {preview_distances_m!r}: must be a non-empty list of distances "
                              "ahead in [0, 1000] m")
         self.preview_distances_m = dist
+        if route_preview_at not in PREVIEW_AT:
+            raise ValueError(f"route_preview_at = {route_preview_at!r}: allowed values are {list(PREVIEW_AT)}")
+        self.route_preview_at = route_preview_at
         self._routes: dict[int, Route] = {}
         self._followers: dict[int, ProfileFollower] = {}  # by id() of the train's and the twin's simulator
         self._profile_cache: dict[tuple[str, float], SpeedProfile] = {}
@@ -137,7 +146,8 @@ class MonorailLineEnv(MonorailTrainEnv):
                          **kwargs)
         self._user_kwargs = {**self.settings.kwargs(), "line": line, "observe_load": observe_load,
                              "observe_route_preview": observe_route_preview,
-                             "preview_distances_m": tuple(float(d) for d in dist)}
+                             "preview_distances_m": tuple(float(d) for d in dist),
+                             "route_preview_at": route_preview_at}
         for key in LINE_OWNED:
             self._user_kwargs.pop(key, None)
         self._set_pickle_kwargs()
@@ -425,8 +435,11 @@ class MonorailLineEnv(MonorailTrainEnv):
         if self.observe_load:
             parts.append(("car_mass", [f"car{c}_mass_t" for c in range(n_cars)]))
         if self.observe_route_preview:
-            names = [f"route_curvature_{d:g}m_1pm" for d in self.preview_distances_m]
-            names += [f"route_cant_{d:g}m_rad" for d in self.preview_distances_m]
+            prefixes = [f"car{c}_" for c in range(n_cars)] if self.route_preview_at == "each_car" else [""]
+            names = []
+            for prefix in prefixes:
+                names += [f"{prefix}route_curvature_{d:g}m_1pm" for d in self.preview_distances_m]
+                names += [f"{prefix}route_cant_{d:g}m_rad" for d in self.preview_distances_m]
             parts.append(("route_preview", names))
         for name, labels in parts:
             start = len(self.observation_names)
@@ -442,10 +455,14 @@ class MonorailLineEnv(MonorailTrainEnv):
         if self.observe_load:
             obs[self.observation_structure["car_mass"]] = self._car_mass_t
         if self.observe_route_preview:
-            s = float(self._require_sim().car_position_m[0]) + self.preview_distances_m
+            positions = self._require_sim().car_position_m
+            cars = range(len(positions)) if self.route_preview_at == "each_car" else range(1)
             n = len(self.preview_distances_m)
-            block = self.observation_structure["route_preview"]
-            obs[block.start:block.start + n], obs[block.start + n:block.stop] = self._route.preview(s)
+            start = self.observation_structure["route_preview"].start
+            for c in cars:
+                s = float(positions[c]) + self.preview_distances_m
+                obs[start:start + n], obs[start + n:start + 2 * n] = self._route.preview(s)
+                start += 2 * n
 
     def _observe(self) -> np.ndarray:
         obs = super()._observe()

@@ -5,7 +5,8 @@ its own dampers. ``MonorailPerCarEnv`` exposes exactly that on top of ``Monorail
 
 * agents ``car0`` (head) ... ``car{n-1}`` (tail);
 * an agent's observation: the base observation's channels of its own car (names starting with
-  ``car{c}_``), then two flags, [head car, tail car], so that one shared policy can tell the ends
+  ``car{c}_``), then the train's shared channels (names of no car: ``speed_mps``, a line's head-car
+  route preview), then two flags, [head car, tail car], so that one shared policy can tell the ends
   from the middle cars;
 * an agent's action: its own car's controlled dampers, in the base env's order;
 * an agent's reward: the base reward's terms restricted to its car (its floor points' comfort
@@ -31,6 +32,7 @@ shared policy on a base env's full observation.
 from __future__ import annotations
 
 import difflib
+import re
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, cast
@@ -92,14 +94,18 @@ def base_reset_options(options: Mapping[str, Any] | None, *, foreign_keys: str =
     return kept or None
 
 
+#: An observation channel of one car (``car0_...``); the others are the train's, shared by every agent.
+CAR_CHANNEL = re.compile(r"car[0-9]+_")
+
 class CarSlices:
     """Which base observation entries, actions and dampers belong to each car."""
 
     def __init__(self, env: MonorailTrainEnv):
         n_cars = env.simulator.scenario.n_cars
         self.n_cars = n_cars
-        self.obs = [np.array([i for i, n in enumerate(env.observation_names) if n.startswith(f"car{c}_")])
-                    for c in range(n_cars)]
+        shared = [i for i, n in enumerate(env.observation_names) if not CAR_CHANNEL.match(n)]
+        self.obs = [np.array([i for i, n in enumerate(env.observation_names) if n.startswith(f"car{c}_")] + shared,
+                             dtype=int) for c in range(n_cars)]
         self.act = [np.array([i for i, n in enumerate(env.action_names) if n.startswith(f"car{c}_")])
                     for c in range(n_cars)]
         sizes = {len(a) for a in self.act}

@@ -61,11 +61,19 @@ def phased_env(env: Any) -> Any:
 
     transparent = _transparent_wrappers()
     inner = env
-    while type(inner) is not MonorailTrainEnv:
+    while not _phased_kind(inner, MonorailTrainEnv):
         if type(inner) not in transparent:
             return None
         inner = inner.env
     return inner
+
+
+def _phased_kind(env: Any, base: type) -> bool:
+    """``MonorailTrainEnv`` or a subclass that keeps its ``step`` and physics phase (``MonorailLineEnv``
+    adds to ``_step_begin`` and ``_step_end`` only), so that stepping it in phases is its own ``step``."""
+    kind = type(env)
+    return isinstance(env, base) and kind.step is base.step and kind._step_physics is base._step_physics \
+        and kind._physics_stepped is base._physics_stepped
 
 
 def _stop_workers(workers: list[Worker]) -> None:

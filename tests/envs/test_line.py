@@ -161,3 +161,44 @@ def test_the_loaded_train_stays_below_each_curves_permitted_speed() -> None:
             checked += 1
     assert checked >= 2
     env.close()
+
+
+def test_each_car_reads_its_own_route_preview() -> None:
+    """``route_preview_at="each_car"``: every car's block is the sampled alignment's curvature and
+    roll ahead of that car's own position (independent of the route's fast preview), the head car's
+    block is the default preview, and a per-car agent sees its car's block and the shared speed."""
+    from monorail_env.envs.per_car import CarSlices
+
+    env = gym.make(ID, comfort_baseline="none", route_preview_at="each_car")
+    head = gym.make(ID, comfort_baseline="none")
+    u, h = env.unwrapped, head.unwrapped
+    opts = {"route": "reference", "window_start_m": 200.0, "load_cases": ["AW0"], "track_classes": ["A"]}
+    obs, _ = env.reset(seed=3, options=opts)
+    obs_head, _ = head.reset(seed=3, options=opts)
+    n = len(u.preview_distances_m)
+    block = u.observation_structure["route_preview"]
+    assert block.stop - block.start == 2 * n * 4
+    names = u.observation_names
+    for c in range(4):
+        assert names[block.start + 2 * n * c] == f"car{c}_route_curvature_0m_1pm"
+    slices = CarSlices(u)
+    a = u.simulator.alignment
+    for _ in range(300):
+        obs, *_ = env.step(_zero(env))
+        obs_head, *_ = head.step(_zero(head))
+        per_car = obs[block].reshape(4, 2 * n)
+        for c in range(4):
+            s = float(u.simulator.car_position_m[c]) + u.preview_distances_m
+            np.testing.assert_allclose(per_car[c, :n], np.interp(s, a.s_m, a.curvature_1pm), atol=1e-6)
+            np.testing.assert_allclose(per_car[c, n:], np.interp(s, a.s_m, a.roll_rad), atol=1e-6)
+        np.testing.assert_array_equal(per_car[0], obs_head[h.observation_structure["route_preview"]])
+        agents = slices.split_obs(obs)
+        for c in range(4):
+            own = [names[i] for i in slices.obs[c]]
+            assert own[-1] == "speed_mps" and f"car{c}_route_cant_40m_rad" in own
+            np.testing.assert_array_equal(agents[c, :-2], obs[slices.obs[c]])
+    assert per_car[0, n - 1] > 1e-3 and abs(per_car[3, 0]) < 1e-9  # the head car previews the curve, the tail not yet
+    with pytest.raises(ValueError, match="route_preview_at = 'tail'"):
+        gym.make(ID, route_preview_at="tail")
+    env.close()
+    head.close()

@@ -391,3 +391,34 @@ def test_a_failure_after_the_helpers_are_kept_lets_them_go(monkeypatch):
     threaded.step(action)
     assert threaded._stepper._helper_slots  # started again
     threaded.close()
+
+
+def test_the_line_env_steps_in_phases_and_equals_sync_vector_env():
+    """``MonorailLineEnv`` keeps ``MonorailTrainEnv``'s step and physics phase (it adds the speed
+    reference before the physics and the route preview after), so a threaded vector env steps it in
+    phases through the step pool, bit for bit as SyncVectorEnv steps each whole ``step``."""
+    line_id = "monorail_env:MonorailLine-v1"
+    kwargs = {"episode_duration": 0.25, "route": "reference"}
+    fns = [lambda: gym.make(line_id, **kwargs) for _ in range(2)]
+    threaded = ThreadedVectorEnv(fns, num_threads=2)
+    assert threaded._phased
+    sync = SyncVectorEnv(fns)
+    a, b = _rollout(threaded, 40, seed=3), _rollout(sync, 40, seed=3)
+    assert any(x[2].any() or x[3].any() for x in a[1:])
+    _assert_same(a, b)
+    threaded.close()
+    sync.close()
+
+
+def test_a_subclass_that_overrides_step_is_not_stepped_in_phases():
+    from monorail_env.envs.monorail_train import MonorailTrainEnv
+    from monorail_env.envs.vector import phased_env
+
+    class OwnStep(MonorailTrainEnv):
+        def step(self, action):  # pragma: no cover - never called
+            return super().step(action)
+
+    env = OwnStep(episode_duration=0.25)
+    assert phased_env(env) is None
+    assert phased_env(gym.make(ID, **SHORT)) is not None
+    env.close()

@@ -22,3 +22,22 @@ MonorailTrain-v1: &monorail-ppo-per-car
   max_grad_norm: 0.5
   vf_coef: 0.5
   policy_kwargs: "dict(log_std_init=-1.5, ortho_init=True, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+
+# The line task (MonorailLine-v1: windows of generated routes, the speed following each route's
+# profile, every load case, classes A-C). The recipe of the shipped MonorailTrain-v1 policy
+# (agents/pretrained/ppo_per_car_MonorailTrain-v1: passive-offset actions, D2 above the twin's
+# penalised x100, the stabilizing-tyre imbalance observed, lateral comfort x4, each car's worst floor
+# point) plus what a car's controller has on the line: its own route preview (route_preview_at:
+# each_car), the train's speed and its car's mass (the line env's defaults).
+MonorailLine-v1:
+  <<: *monorail-ppo-per-car
+  n_timesteps: !!float 6e5
+  per_car:
+    comfort_point_power: 8.0
+  env_kwargs:
+    action_mode: passive_offset
+    d2_excess_weight: 100.0
+    observe_stabilizing_imbalance: true
+    comfort_weight_lateral: 4.0
+    route_preview_at: each_car
+    track_classes: [A, B, C]
