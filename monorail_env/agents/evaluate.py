@@ -301,10 +301,6 @@ def run_env_id(controller: str, scenario: Scenario) -> tuple[str | None, str]:
     env_id = _family(scenario.env_id) + _env_version(record["env_id"])
     if env_id not in ENV_SPECS and env_id not in LINE_ENV_SPECS:
         return None, f"no {env_id} (the scenario's {_family(scenario.env_id)} in the policy's version)"
-    if record["env_id"] in LINE_ENV_SPECS and env_id not in LINE_ENV_SPECS:
-        on = [k for k in LINE_OBSERVATIONS_OFF if record.get("env_kwargs", {}).get(k, True)]  # the line's defaults: on
-        if on:
-            return None, f"trained on {record['env_id']} observing {', '.join(on)}, which {env_id} does not give"
     if not record.get("per_car"):
         trained = conditions_of_kwargs(record["env_id"], record.get("env_kwargs", {}))["n_cars"]
         here = conditions_of_kwargs(env_id, {})["n_cars"]
@@ -316,6 +312,17 @@ def run_env_id(controller: str, scenario: Scenario) -> tuple[str | None, str]:
 #: The line env's observations beyond the v1 ones (``envs/line.py``): a policy trained on another
 #: family runs the line with them off, so that its observation is the one it was trained on.
 LINE_OBSERVATIONS_OFF = {"observe_speed": False, "observe_load": False, "observe_route_preview": False}
+#: A line policy's kwargs that only a line has (dropped where it runs a straight or a curve id).
+LINE_ONLY_KWARGS = ("line", "route", "route_seed", "window_start_m", "load_cases", "track_classes")
+#: The env a line policy runs a straight or curve id on: the id's env with the line's observations
+#: (speed, car mass, route preview from the track's alignment), on the id's beams.
+TRACK_PREVIEW_ENTRY_POINT = "monorail_env.envs.route_observations:MonorailTrackPreviewEnv"
+
+
+def _line_policy_off_line(controller: str, env_id: str) -> bool:
+    """Whether ``controller`` is a policy trained on a line id that runs ``env_id``, a straight or curve id."""
+    return bool(_policy_kind(controller)) and env_id not in LINE_ENV_SPECS and \
+        _policy_record(controller)[1]["env_id"] in LINE_ENV_SPECS
 
 
 def _env_kwargs(controller: str, scenario: Scenario, duration_s: float) -> tuple[str, dict[str, Any]]:
@@ -351,7 +358,8 @@ def _env_kwargs(controller: str, scenario: Scenario, duration_s: float) -> tuple
                 theirs = {**theirs, **LINE_OBSERVATIONS_OFF, "observe_speed": theirs.get("observe_speed", False)}
             kwargs = {**theirs, **kwargs, "n_cars": own["n_cars"]}
         else:
-            kwargs = {**record["env_kwargs"], **kwargs, "track": own["track"], "n_cars": own["n_cars"]}
+            theirs = {k: v for k, v in record["env_kwargs"].items() if k not in LINE_ONLY_KWARGS}
+            kwargs = {**theirs, **kwargs, "track": own["track"], "n_cars": own["n_cars"]}
     return env_id, without_passive_twin(kwargs)
 
 
@@ -407,7 +415,10 @@ def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: flo
     from . import fixed
 
     env_id, kwargs = _env_kwargs(controller, scenario, duration_s)
-    env = gym.make(f"monorail_env:{env_id}", max_episode_steps=-1, **kwargs)
+    spec: Any = f"monorail_env:{env_id}"
+    if _line_policy_off_line(controller, env_id):
+        spec = dataclasses.replace(gym.spec(env_id), entry_point=TRACK_PREVIEW_ENTRY_POINT)
+    env = gym.make(spec, max_episode_steps=-1, **kwargs)
     try:
         obs, reset_info = env.reset(seed=seed)  # a line: the window start drawn from the seed alone
         if fixed.is_fixed(controller):

@@ -35,7 +35,6 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import EzPickle, seeding
 
 from ..config import ISO_CLASSES, LOAD_CASES, ScenarioConfig, load_vehicle
@@ -47,6 +46,9 @@ from ..track.alignment import SampledAlignment
 from ..track.route import DEFAULT_LINE, Line, Route, SpeedProfile, load_line
 from ..vehicle.layout import build_layout
 from .monorail_train import MonorailTrainEnv
+from .route_observations import PREVIEW_AT, PREVIEW_DISTANCES_M, RouteObservations
+
+__all__ = ["PREVIEW_AT", "PREVIEW_DISTANCES_M", "MonorailLineEnv", "make_line_vector_env"]
 
 #: Route choices: a new generated route per reset (or the one ``route_seed`` fixes), or the line's reference.
 ROUTES = ("generated", "reference")
@@ -56,10 +58,6 @@ LINE_RESET_OPTIONS = ("route", "route_seed", "window_start_m", "load_cases", "tr
 LINE_OWNED = ("speed_kmh", "load_case", "track_class", "track")
 #: A window leaves at least this much running time after settling before a station stop ends it (s).
 MIN_RUN_AFTER_SETTLE_S = 5.0
-#: Where the route preview is read: ahead of the head car (one block), or ahead of each car (a block per car).
-PREVIEW_AT = ("head_car", "each_car")
-#: Default preview distances ahead of the head car (m).
-PREVIEW_DISTANCES_M = (0.0, 10.0, 20.0, 40.0)
 #: Generated routes kept per env (a route is rebuilt from its seed when it falls out).
 ROUTE_CACHE = 8
 #: Simulator pairs of other load cases kept per env besides the one in use (so each load case has one).
@@ -75,7 +73,7 @@ def _choices(name: str, value: Any, allowed: Sequence[Any]) -> tuple[Any, ...]:
     return tuple(value)
 
 
-class MonorailLineEnv(MonorailTrainEnv):
+class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
     """Semi-active damper control over windows of a line (see the module docstring); every other
     kwarg is ``MonorailTrainEnv``'s."""
 
@@ -113,16 +111,8 @@ class MonorailLineEnv(MonorailTrainEnv):
         self._line_kwargs: dict[str, Any] = {}
         self._set_line_options({"route": route, "route_seed": route_seed, "window_start_m": window_start_m,
                                 "load_cases": load_cases, "track_classes": track_classes})
-        self.observe_load = bool(observe_load)
-        self.observe_route_preview = bool(observe_route_preview)
-        dist = np.asarray(preview_distances_m, dtype=float)
-        if dist.ndim != 1 or dist.size == 0 or not np.all(np.isfinite(dist)) or np.any(dist < 0) or dist.max() > 1e3:
-            raise ValueError(f"preview_distances_m = {preview_distances_m!r}: must be a non-empty list of distances "
-                             "ahead in [0, 1000] m")
-        self.preview_distances_m = dist
-        if route_preview_at not in PREVIEW_AT:
-            raise ValueError(f"route_preview_at = {route_preview_at!r}: allowed values are {list(PREVIEW_AT)}")
-        self.route_preview_at = route_preview_at
+        route_observations = self._set_route_observations(observe_load, observe_route_preview, preview_distances_m,
+                                                          route_preview_at)
         self._routes: dict[int, Route] = {}
         self._followers: dict[int, ProfileFollower] = {}  # by id() of the train's and the twin's simulator
         self._profile_cache: dict[tuple[str, float], SpeedProfile] = {}
@@ -144,10 +134,7 @@ class MonorailLineEnv(MonorailTrainEnv):
         super().__init__(speed_kmh=self._pose_speed_kmh(), load_case=self._line_kwargs["load_cases"][0],
                          track_class=first_class, observe_speed=observe_speed, episode_duration=episode_duration,
                          **kwargs)
-        self._user_kwargs = {**self.settings.kwargs(), "line": line, "observe_load": observe_load,
-                             "observe_route_preview": observe_route_preview,
-                             "preview_distances_m": tuple(float(d) for d in dist),
-                             "route_preview_at": route_preview_at}
+        self._user_kwargs = {**self.settings.kwargs(), "line": line, **route_observations}
         for key in LINE_OWNED:
             self._user_kwargs.pop(key, None)
         self._set_pickle_kwargs()
@@ -422,52 +409,12 @@ class MonorailLineEnv(MonorailTrainEnv):
     def _step_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = super()._step_end()
         if not self._diverged:
-            self._fill_line_observation(obs)
             if "speed_mps" in info:
                 info["planned_speed_mps"] = self._reference_speed(float(self._require_sim().car_position_m[0]))
         return obs, reward, terminated, truncated, info
 
-    # ------------------------------------------------------------------ observations
-    def _build_spaces(self) -> None:
-        super()._build_spaces()
-        n_cars = self._require_sim().scenario.n_cars
-        parts: list[tuple[str, list[str]]] = []
-        if self.observe_load:
-            parts.append(("car_mass", [f"car{c}_mass_t" for c in range(n_cars)]))
-        if self.observe_route_preview:
-            prefixes = [f"car{c}_" for c in range(n_cars)] if self.route_preview_at == "each_car" else [""]
-            names = []
-            for prefix in prefixes:
-                names += [f"{prefix}route_curvature_{d:g}m_1pm" for d in self.preview_distances_m]
-                names += [f"{prefix}route_cant_{d:g}m_rad" for d in self.preview_distances_m]
-            parts.append(("route_preview", names))
-        for name, labels in parts:
-            start = len(self.observation_names)
-            self.observation_names += labels
-            self.observation_structure[name] = slice(start, len(self.observation_names))
-        n_obs = len(self.observation_names)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float32)
-        self._obs = np.zeros(n_obs, dtype=np.float32)
-        sim = self._require_sim()
-        self._car_mass_t = np.array([c.total_mass_kg / 1000.0 for c in sim.layout.cars])
-
-    def _fill_line_observation(self, obs: np.ndarray) -> None:
-        if self.observe_load:
-            obs[self.observation_structure["car_mass"]] = self._car_mass_t
-        if self.observe_route_preview:
-            positions = self._require_sim().car_position_m
-            cars = range(len(positions)) if self.route_preview_at == "each_car" else range(1)
-            n = len(self.preview_distances_m)
-            start = self.observation_structure["route_preview"].start
-            for c in cars:
-                s = float(positions[c]) + self.preview_distances_m
-                obs[start:start + n], obs[start + n:start + 2 * n] = self._route.preview(s)
-                start += 2 * n
-
-    def _observe(self) -> np.ndarray:
-        obs = super()._observe()
-        self._fill_line_observation(obs)
-        return obs
+    def _route_preview(self, s_m: np.ndarray) -> tuple[Sequence[float], Sequence[float]]:
+        return self._route.preview(s_m)
 
 
 def make_line_vector_env(num_envs: int = 1, num_threads: int | None = None, autoreset_mode: Any = None,

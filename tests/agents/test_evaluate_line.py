@@ -47,17 +47,25 @@ def test_which_controllers_apply_on_the_line():
     assert not {"speed_kmh", "track", "track_class", "load_case"} & set(kwargs)
 
 
-def test_a_policy_trained_on_the_line_skips_ids_without_its_observations(tmp_path):
-    for name, kwargs in (("all_on", {}), ("all_off", dict(ev.LINE_OBSERVATIONS_OFF))):
+def test_a_policy_trained_on_the_line_runs_the_straight_and_curve_ids_with_its_observations(tmp_path):
+    """A line policy runs a straight or curve scenario on the scenario's id (the same beams as every
+    other controller there), made with the line's observations (``MonorailTrackPreviewEnv``) where it
+    was trained with them, and without the line's own settings (route, window, load and class choices)."""
+    for name, kwargs in (("all_on", {"route_preview_at": "each_car", "track_classes": ["A", "C"]}),
+                         ("all_off", dict(ev.LINE_OBSERVATIONS_OFF))):
         folder = tmp_path / name
         folder.mkdir()
         (folder / "env_kwargs.json").write_text(json.dumps({"env_id": LINE, "env_kwargs": kwargs}))
-        straight = run_env_id(f"ppo:{folder}", Scenario("MonorailTrain-v1", 80.0, "B", "AW0"))
+        straight = Scenario("MonorailTrain-v0", 80.0, "B", "AW0")
         assert run_env_id(f"ppo:{folder}", _line()) == (LINE, "")
-        if kwargs:  # trained with the line's own observations off: it fits the straight
-            assert straight == ("MonorailTrain-v1", "")
-        else:
-            assert straight[0] is None and "observe_load, observe_route_preview" in straight[1]
+        assert run_env_id(f"ppo:{folder}", straight) == ("MonorailTrain-v1", "")
+        env_id, made = ev._env_kwargs(f"ppo:{folder}", straight, 2.0)
+        assert env_id == "MonorailTrain-v1" and not set(ev.LINE_ONLY_KWARGS) & set(made)
+        assert (made["speed_kmh"], made["track_class"], made["load_case"]) == (80.0, "B", "AW0")
+        assert ev._line_policy_off_line(f"ppo:{folder}", env_id)
+        assert not ev._line_policy_off_line(f"ppo:{folder}", LINE)
+        if name == "all_on":
+            assert made["route_preview_at"] == "each_car"
 
 
 def test_a_line_policy_drawn_over_classes_and_loads_is_inside_its_training_on_one_of_them():
@@ -120,3 +128,8 @@ def test_a_policy_trained_on_the_line_runs_the_reference_line(tmp_path):
     assert info["training_conditions"]["track"] == ["chongqing_line3 generated"]
     rows = run_episode(f"ppo:{tmp_path / 'run'}", _line("AW3"), SEED, 0.5)["rows"]
     assert {r["env_id"] for r in rows} == {LINE} and all(math.isfinite(r["sperling_lateral"]) for r in rows)
+    # and the R100 route and a straight, on their own ids with the line's observations
+    for scenario in (Scenario("MonorailCurve-v0", 36.0, "A", "AW0"), Scenario("MonorailTrain-v0", 50.0, "C", "AW3")):
+        rows = run_episode(f"ppo:{tmp_path / 'run'}", scenario, SEED, 0.5)["rows"]
+        assert {r["env_id"] for r in rows} == {scenario.env_id.replace("-v0", "-v1")}
+        assert all(math.isfinite(r["sperling_lateral"]) for r in rows)

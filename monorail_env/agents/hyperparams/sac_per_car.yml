@@ -17,3 +17,20 @@ MonorailTrain-v1: &monorail-sac-per-car
   gradient_steps: 4
   ent_coef: 'auto_0.01'
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# The line task with the shipped PPO's recipe (ppo_per_car.yml's MonorailLine-v1): passive-offset
+# actions (0 is the passive damper, where SAC's squashed Gaussian starts), D2 above the twin's
+# penalised x100, the stabilizing-tyre imbalance observed, lateral comfort x4, each car's worst point,
+# each car's own route preview.
+MonorailLine-v1:
+  <<: *monorail-sac-per-car
+  n_timesteps: !!float 1.5e5
+  per_car:
+    comfort_point_power: 8.0
+  env_kwargs:
+    action_mode: passive_offset
+    d2_excess_weight: 100.0
+    observe_stabilizing_imbalance: true
+    comfort_weight_lateral: 4.0
+    route_preview_at: each_car
+    track_classes: [A, B, C]
