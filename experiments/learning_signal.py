@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from monorail_env.names import parse_damper_name
 from monorail_env.resume import staged_outputs
 
 SEED_BASE = 3_000_000
@@ -110,7 +111,8 @@ def _controller_episode(name: str, seed: int) -> dict:
 def _one_action(seed: int) -> list[dict]:
     """Return change from one control step of +1 / -1 on the lateral dampers, from damping action 0."""
     env = _env(action_mode="damping")
-    lateral = np.array(["lateral" in n for n in env.unwrapped.action_names])
+    dampers = [parse_damper_name(n) for n in env.unwrapped.action_names]
+    lateral = np.array([d is not None and d.kind == "lateral" for d in dampers])
     base = _rollout(env, lambda obs, t, rng: np.zeros(lateral.size, np.float32), seed)
     rows = []
     for t0 in PERTURB_STEPS:

@@ -1,4 +1,4 @@
-"""``monorail bench-floors``: the throughput floors (issue 13) measured in one run, each against its floor.
+"""``monorail bench-targets``: the throughput targets (issue 13's "floors") measured in one run, each against its bound.
 
 It runs, one after the other in one process, what ``monorail bench``, ``monorail bench-env``
 (with ``--vector``) and ``monorail bench-train`` run, and reports each figure beside its floor:
@@ -172,7 +172,7 @@ def _write_whole(path: Path, text: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="monorail bench-floors",
+    parser = argparse.ArgumentParser(prog="monorail bench-targets",
                                      description=__doc__.split("\n\n")[0].replace("``", ""))
     parser.add_argument("--id", default=DEFAULT_ID, help=f"the monorail id (default {DEFAULT_ID}, issue 13's)")
     parser.add_argument("--quick", action="store_true", help="every stage at a small size (a smoke run)")
@@ -194,7 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from tqdm.auto import tqdm
 
     runs = []
-    with tqdm(total=4 * args.runs, desc="bench-floors", unit="stage") as bar:
+    with tqdm(total=4 * args.runs, desc="bench-targets", unit="stage") as bar:
         for _ in range(args.runs):
             runs.append(measure(args.id, args.quick, _StageBar(bar)))
             bar.update(1)

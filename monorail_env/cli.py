@@ -17,7 +17,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("monorail_env.bench", "time one physics step of the single car and the four-car train"),
     "bench-env": ("monorail_env.envs.bench", "env steps/s of every id beside Gymnasium's HalfCheetah-v5"),
     "bench-train": ("monorail_env.agents.bench_train", "SB3 PPO steps/s on a monorail id beside HalfCheetah-v5"),
-    "bench-floors": ("monorail_env.bench_floors", "the throughput floors (step, env, vector env, PPO) in one run"),
+    "bench-targets": ("monorail_env.bench_floors",
+                      "the throughput targets (step, env, vector env, PPO) in one run, each against its bound"),
     "train": ("monorail_env.agents.train", "train PPO or SAC (SB3) on an env id with the zoo-format hyperparameters"),
     "evaluate": ("monorail_env.agents.evaluate", "controllers against passive on held-out seeds: CSV, Markdown, plots"),
     "tune": ("monorail_env.agents.tune", "grid-search a classical semi-active law's gains on one scenario"),
@@ -29,6 +30,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "fuzz": ("monorail_env.fuzz", "random ids, settings and actions: counts of steps, NaNs, exceptions, ends"),
     "video": ("monorail_env.video", "an MP4 of a scenario: the controlled train beside its passive twin"),
 }
+#: Former command names, still accepted (with a one-line notice on stderr): old name -> the command's name now.
+#: Not listed by ``--help`` or in the docs. ``bench-floors``: "floor" read as the car's floor.
+DEPRECATED_COMMANDS: dict[str, str] = {"bench-floors": "bench-targets"}
 
 
 def _installed_version() -> str:
@@ -54,6 +58,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"monorail-env {_installed_version()}")
         return 0
     name, rest = args[0], args[1:]
+    if name in DEPRECATED_COMMANDS:
+        print(f"monorail: '{name}' is deprecated and will be removed; use 'monorail {DEPRECATED_COMMANDS[name]}'",
+              file=sys.stderr)
+        name = DEPRECATED_COMMANDS[name]
     if name not in COMMANDS:
         print(f"monorail: unknown command {name!r}; choose from {', '.join(COMMANDS)}", file=sys.stderr)
         return 2

@@ -18,6 +18,7 @@ import pandas as pd
 from .config import ConfigError, load_scenario
 from .metrics import summarize_run
 from .metrics.sperling import SPERLING_WINDOW_DEFAULT_S
+from .names import parse_tyre_force_column
 from .physics.simulator import TrainSimulator
 
 
@@ -32,6 +33,13 @@ def _write_atomic(path: Path, writer) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _is_radial_force(column: str, car: int, kind: str) -> bool:
+    """Whether a recorded column is the radial force of one of ``car``'s tyres of ``kind``."""
+    parsed = parse_tyre_force_column(column)
+    return (parsed is not None and parsed.component == "radial" and parsed.tyre.car == car
+            and parsed.tyre.kind == kind)
 
 
 def per_car_table(run: pd.DataFrame, summary: pd.DataFrame, n_cars: int) -> pd.DataFrame:
@@ -50,8 +58,7 @@ def per_car_table(run: pd.DataFrame, summary: pd.DataFrame, n_cars: int) -> pd.D
 
         forces = {}
         for kind in ("running", "guide", "stabilizing"):
-            cols = [k for k in run.columns if k.startswith(f"car{c}_") and f"_{kind}_" in k
-                    and k.endswith("_radial_N")]
+            cols = [k for k in run.columns if _is_radial_force(k, c, kind)]
             forces[kind] = float(run[cols].to_numpy().max()) / 1e3
         rows.append({
             "car": f"{c} ({names[c]})",

@@ -1,4 +1,4 @@
-"""monorail bench-floors: each figure is the ratio of its stage's own results, judged against its
+"""monorail bench-targets (bench_floors.py): each figure is the ratio of its stage's own results, judged against its
 floor on the right side; the report is written whole; a bad id is refused by name. The stages are
 replaced by fixed results here (their timings are the benchmarks', not the tests')."""
 

@@ -52,6 +52,26 @@ def test_bench_json_has_the_documented_fields(capsys):
     assert ratios["step_ratio"] == pytest.approx(float(np.median(np.divide(kernel["samples_us"], hinge["samples_us"]))))
 
 
+@pytest.mark.parametrize("name", ["bench-targets", "bench-floors"])
+def test_bench_targets_runs_under_its_name_and_the_former_bench_floors(name, monkeypatch, capsys):
+    """``bench-floors`` (renamed: "floor" read as the car's floor) still runs the same command, after a
+    one-line notice on stderr; the new name prints none. ``--help`` lists only the new name."""
+    from monorail_env import bench_floors
+
+    calls = []
+    monkeypatch.setattr(bench_floors, "main", lambda argv: calls.append(list(argv)) or 0)
+    assert main([name, "--runs", "2"]) == 0
+    assert calls == [["--runs", "2"]]
+    err = capsys.readouterr().err
+    if name == "bench-floors":
+        assert err.count("\n") == 1 and "'bench-floors' is deprecated" in err and "monorail bench-targets" in err
+    else:
+        assert err == ""
+    main(["--help"])
+    listed = capsys.readouterr().out
+    assert "bench-targets" in listed and "bench-floors" not in listed
+
+
 def test_unknown_command_fails():
     assert main(["frobnicate"]) == 2
 

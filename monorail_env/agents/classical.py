@@ -16,7 +16,6 @@ the normalised force command ``F / force_scale_N`` (``action_mode="force"``).
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,7 @@ import numpy as np
 import yaml
 from scipy.signal import butter, sosfilt, sosfilt_zi
 
+from ..names import parse_damper_name
 from ..resources import packaged_gains_file
 from . import laws
 
@@ -32,7 +32,6 @@ from . import laws
 REQUIRED_ENV_KWARGS = {"action_mode": "force", "observe_damper_state": True, "observe_velocity_estimate": True}
 #: Time constant of the roll-rate leaky integrator (s), as the floor-velocity estimate's.
 ROLL_RATE_TAU_S = 2.0
-_DAMPER = re.compile(r"^car(\d+)_(front|rear)_bogie_(lateral_damper|vertical_damper_l|vertical_damper_r)$")
 POINT_OF_BOGIE = {"front": 0, "rear": 2}  # floor point index above each bogie
 FLOOR_POINTS = 3  # floor measuring points per car: above the front bogie, the centre, above the rear bogie
 #: Optional keys of every law's gains, per damper group: a Butterworth high-pass on the absolute
@@ -234,13 +233,12 @@ class ClassicalPolicy:
         side_y: list[float] = []
         self._group: list[str] = []
         for name in names:
-            m = _DAMPER.match(name)
-            if m is None:
+            damper = parse_damper_name(name)
+            if damper is None:
                 raise ValueError(f"controlled damper {name!r}: not a lateral or vertical secondary damper")
-            car, bogie, kind = int(m.group(1)), m.group(2), m.group(3)
-            cars.append(car)
-            points.append(POINT_OF_BOGIE[bogie])
-            self._group.append("lateral" if kind == "lateral_damper" else "vertical")
+            cars.append(damper.car)
+            points.append(POINT_OF_BOGIE[damper.bogie])
+            self._group.append(damper.kind)
             row = sim.damper_names.index(name)
             side_y.append(float(sim.damper_car_body_point_m[row, 1]))  # lateral offset of the damper
         self._car = np.array(cars)

@@ -72,6 +72,7 @@ import pandas as pd
 from ..config.schema import ISO_CLASSES, LOAD_CASES, SERVICE_MAX_SPEED_KMH
 from ..envs import ENV_SPECS, LINE_ENV_SPECS
 from ..envs.settings import EnvSettings, without_passive_twin
+from ..names import car_of
 from ..resume import JobCache
 from . import laws
 from .train import (
@@ -443,12 +444,12 @@ def _ride(controller: str, scenario: Scenario, env_id: str, env: Any, policy: An
         if terminated or truncated:
             break
     summary = info["episode_summary"]
-    iso = u.simulator.take_iso2631_ms()  # since the settle: the whole episode
+    iso = u.simulator.take_iso2631_mean_square()  # since the settle: the whole episode
     names = u.action_names
     mean_power = np.mean(power, axis=0)
     rows = []
     for c in range(n_cars):
-        mine = [i for i, n in enumerate(names) if n.startswith(f"car{c}_")]
+        mine = [i for i, n in enumerate(names) if car_of(n) == c]
         rows.append({
             "controller": controller, **asdict(scenario), "env_id": env_id, "grid_env_id": scenario.env_id,
             "seed": seed, "car": c, "n_cars": n_cars,

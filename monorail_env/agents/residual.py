@@ -15,10 +15,17 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ..names import parse_damper_name
 from .classical import ClassicalPolicy
 
 #: Which dampers the learned residual acts on.
 RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
+
+
+def _is_lateral(action_name: str) -> bool:
+    """Whether a controlled damper (an action name, ``names.damper_name``) is a bogie's lateral damper."""
+    damper = parse_damper_name(action_name)
+    return damper is not None and damper.kind == "lateral"
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -36,7 +43,7 @@ class ResidualWrapper(gym.Wrapper):
             raise ValueError(f"residual_dampers = {residual_dampers!r}: allowed values are {list(RESIDUAL_DAMPERS)}")
         names = env.unwrapped.action_names  # type: ignore[attr-defined]  # a MonorailTrainEnv under the wrappers
         self.residual_index = np.array([i for i, n in enumerate(names) if residual_dampers == "all"
-                                        or (residual_dampers == "lateral") == ("lateral" in n)], dtype=int)
+                                        or (residual_dampers == "lateral") == _is_lateral(n)], dtype=int)
         if self.residual_index.size == 0:
             raise ValueError(f"residual_dampers = {residual_dampers!r}: none of the controlled dampers {names}")
         self.residual_dampers = residual_dampers

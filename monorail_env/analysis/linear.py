@@ -16,16 +16,15 @@ needs A and the damper input matrix ``damper_input_matrix``).
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 import pandas as pd
 
+from ..names import REAR_HALF_SUFFIX, body_kind
 from ..physics import kernel as K
 from ..physics.simulator import TrainSimulator
-from ..vehicle.flexible import REAR_HALF_SUFFIX
 
 #: Kernel arrays that belong to MuJoCo's mjData (restored with the MuJoCo state, not copied).
 _MJDATA_ARRAYS = ("xpos", "xmat", "xipos", "qvel", "qfrc", "qacc")
@@ -143,13 +142,10 @@ def linearize(sim: TrainSimulator, step: float = FD_STEP) -> LinearModel:
 def _group(label: str) -> tuple[str, str]:
     """(body kind, body and direction as a mode name) of a dof label."""
     body, direction = label.rsplit(" ", 1)
-    if re.fullmatch(r"car\d+", body) or re.fullmatch(rf"car\d+{REAR_HALF_SUFFIX}", body):
-        return "car body", f"{body} {CAR_BODY_MODE[direction]}"
-    if body.endswith("_bogie"):
-        return "bogie", f"{body} {direction}"
-    if body.startswith("coupler"):
-        return "coupler", f"{body} {direction}"
-    return "tyre", f"{body} {direction}"
+    kind = body_kind(body) or "tyre"
+    if kind == "car body":
+        return kind, f"{body} {CAR_BODY_MODE[direction]}"
+    return kind, f"{body} {direction}"
 
 
 #: A flexible car body's elastic modes, by the direction its two halves turn in against each other.

@@ -26,6 +26,7 @@ from ..aero.wind import GustConfig, TurbulenceConfig, WindConfig
 from ..config import ConfigError, load_scenario
 from ..config.schema import ScenarioConfig, VehicleConfig
 from ..metrics.safety import OVERTURNING_LIMIT, overturning_series
+from ..names import parse_overturning_column
 from ..physics.simulator import WIND_SETTLE_S, SimulationDiverged, TrainSimulator
 from ..vehicle.layout import GRAVITY_MPS2
 
@@ -155,7 +156,8 @@ class GustRunner:
 def episode_d2_max(df: pd.DataFrame) -> float:
     """The largest D2 of any car at any time in a recorded run."""
     d = overturning_series(df)
-    cols = [c for c in d.columns if c.startswith("car") and c.endswith("_d2") and "bogie" not in c]
+    parsed = {c: parse_overturning_column(c) for c in d.columns}
+    cols = [c for c, p in parsed.items() if p is not None and p.coefficient == "d2" and p.bogie is None]
     return float(d[cols].to_numpy().max())
 
 

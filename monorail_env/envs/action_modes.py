@@ -12,19 +12,30 @@ mode code): the physics layer cannot import this module, so the names are matche
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Callable
 
 import numpy as np
 
 #: Damping mode: action +1 asks for this many times the passive damper's force (the MR damper's
 #: full-current force caps it); 8 reaches that cap at the dampers' usual 0.02-0.1 m/s.
-DAMPING_RATIO_MAX = 8.0
+FORCE_RATIO_MAX = 8.0
+#: Deprecated name of ``FORCE_RATIO_MAX`` (a ratio of forces, not a damping ratio zeta).
+DAMPING_RATIO_MAX = FORCE_RATIO_MAX
+
+
+def force_ratio(action: np.ndarray) -> np.ndarray:
+    """Damping-mode command: the ratio of the commanded force to the passive damper's force at the same
+    velocity (not a damping ratio zeta). 0 is the passive damper, -1 the MR damper's off state (ratio
+    0), +1 FORCE_RATIO_MAX; linear below 0, geometric above."""
+    return np.where(action > 0.0, FORCE_RATIO_MAX ** np.maximum(action, 0.0), 1.0 + np.minimum(action, 0.0))
 
 
 def damping_ratio(action: np.ndarray) -> np.ndarray:
-    """Damping-mode command: the ratio to the passive damper's force. 0 is the passive damper, -1 the
-    MR damper's off state (ratio 0), +1 DAMPING_RATIO_MAX; linear below 0, geometric above."""
-    return np.where(action > 0.0, DAMPING_RATIO_MAX ** np.maximum(action, 0.0), 1.0 + np.minimum(action, 0.0))
+    """Deprecated name of ``force_ratio``."""
+    warnings.warn("monorail_env.envs.action_modes.damping_ratio is deprecated (it is a force ratio, not a "
+                  "damping ratio zeta); use force_ratio", DeprecationWarning, stacklevel=2)
+    return force_ratio(action)
 
 
 #: (action, force scale F_scale in N, maximum coil current in A), per controlled damper -> the command.
@@ -42,8 +53,8 @@ def _current_command(action: np.ndarray, force_scale_N: np.ndarray, max_current_
 
 
 def _damping_command(action: np.ndarray, force_scale_N: np.ndarray, max_current_A: np.ndarray) -> np.ndarray:
-    """The ratio to the passive damper's force (``damping_ratio``)."""
-    return damping_ratio(action)
+    """The ratio to the passive damper's force (``force_ratio``)."""
+    return force_ratio(action)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +80,7 @@ MODES: tuple[ActionMode, ...] = (
     ActionMode("current", "commanded_damper_current",
                "the normalised coil current, (a + 1) / 2 * I_max (A)", _current_command, reports_current=True),
     ActionMode("damping", "commanded_damping_ratio",
-               "a ratio r(a) to the passive damper's force (0: passive, -1: MR off, +1: DAMPING_RATIO_MAX)",
+               "a ratio r(a) to the passive damper's force (0: passive, -1: MR off, +1: FORCE_RATIO_MAX)",
                _damping_command),
     ActionMode("passive_offset", "commanded_damper_force_offset",
                "a force a * F_scale (N) added to the passive damper's force (0: passive)", _force_command),

@@ -23,23 +23,17 @@ Conventions chosen here (documented because the paper does not give them):
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
+
+from ..names import BOGIES, overturning_column, parse_tyre_force_column
 
 OVERTURNING_LIMIT = 0.8
 """Limit of D1 and D2: 0.8 (GB 5599-85 overturning coefficient; paper stipulates D2 < 0.8)."""
 
 LIFTED_OFF_COEFFICIENT = 1.0
 """D when both sides carry no load: the bogie has left the beam (convention of this module)."""
-
-TYRE_COLUMN = re.compile(
-    r"^car(?P<car>\d+)_(?P<bogie>front|rear)_bogie_(?P<kind>running|guide|stabilizing)_"
-    r"(?P<label>fl|fr|rl|rr|l|r)_radial_N$"
-)
-"""Recorded tyre-force columns (N), e.g. ``car0_front_bogie_running_fl_radial_N``."""
 
 RUNNING_LEFT_LABELS = ("fl", "rl")  # front-left, rear-left running tyres of a bogie
 RUNNING_RIGHT_LABELS = ("fr", "rr")  # front-right, rear-right
@@ -79,14 +73,15 @@ def overturning_coefficient(force_a: ArrayLike, force_b: ArrayLike) -> NDArray[n
 
 
 def _bogie_columns(df: pd.DataFrame) -> dict[tuple[int, str, str], dict[str, str]]:
-    """Map (car, bogie, kind) -> {label: column} for the tyre-force columns present."""
+    """Map (car, bogie, kind) -> {label: column} for the tyre radial-force columns present
+    (``names.tyre_force_column``, e.g. ``car0_front_bogie_running_fl_radial_N``)."""
     found: dict[tuple[int, str, str], dict[str, str]] = {}
     for col in df.columns:
-        m = TYRE_COLUMN.match(str(col))
-        if m is None:
+        parsed = parse_tyre_force_column(str(col))
+        if parsed is None or parsed.component != "radial":
             continue
-        key = (int(m["car"]), m["bogie"], m["kind"])
-        found.setdefault(key, {})[m["label"]] = str(col)
+        t = parsed.tyre
+        found.setdefault((t.car, t.bogie, t.kind), {})[t.label] = str(col)
     return found
 
 
@@ -122,7 +117,7 @@ def overturning_series(df: pd.DataFrame) -> pd.DataFrame:
             ("stabilizing", "d2", STABILIZING_LEFT_LABELS, STABILIZING_RIGHT_LABELS),
         ):
             per_bogie = []
-            for bogie in ("front", "rear"):
+            for bogie in BOGIES:
                 labels = groups.get((car, bogie, kind))
                 if labels is None:
                     continue
@@ -130,9 +125,9 @@ def overturning_series(df: pd.DataFrame) -> pd.DataFrame:
                 d = overturning_coefficient(
                     _side_sum(df, labels, left, key), _side_sum(df, labels, right, key)
                 )
-                out[f"car{car}_{bogie}_bogie_{coef}"] = d
+                out[overturning_column(car, coef, bogie)] = d
                 per_bogie.append(d)
             if per_bogie:
-                out[f"car{car}_{coef}"] = np.maximum.reduce(per_bogie)
+                out[overturning_column(car, coef)] = np.maximum.reduce(per_bogie)
     index = pd.Index(df["time_s"].to_numpy(), name="time_s") if "time_s" in df.columns else df.index
     return pd.DataFrame(out, index=index)

@@ -19,7 +19,6 @@ Angular accelerations and guide-tyre forces are not summarised.
 from __future__ import annotations
 
 import math
-import re
 from typing import Any
 
 import numpy as np
@@ -39,13 +38,9 @@ from monorail_env.metrics.sperling import (
     SPERLING_WINDOW_DEFAULT_S,
     sperling_index,
 )
+from monorail_env.names import FLOOR_POINTS, parse_floor_acceleration_column, parse_overturning_column
 
-ACC_COLUMN = re.compile(
-    r"^car(?P<car>\d+)_(?P<point>front|centre|rear)_acc_(?P<direction>vertical|lateral|longitudinal)_mps2$"
-)
-"""Recorded floor-acceleration columns (m/s²), e.g. ``car0_front_acc_vertical_mps2``."""
-
-POINT_ORDER = ("front", "centre", "rear")
+POINT_ORDER = FLOOR_POINTS
 SUMMARY_DIRECTIONS = ("vertical", "lateral")
 SUMMARY_COLUMNS = ("car", "position", "direction", "index", "value", "grade", "unit", "limit_exceeded")
 
@@ -143,9 +138,9 @@ def summarize_run(
 
     channels: dict[tuple[int, str], dict[str, str]] = {}
     for col in df.columns:
-        m = ACC_COLUMN.match(str(col))
-        if m is not None:
-            channels.setdefault((int(m["car"]), m["point"]), {})[m["direction"]] = str(col)
+        ch = parse_floor_acceleration_column(str(col))  # names.floor_acceleration_column
+        if ch is not None:
+            channels.setdefault((ch.car, ch.point), {})[ch.direction] = str(col)
 
     rows: list[dict[str, Any]] = []
     for car, point in sorted(channels, key=lambda k: (k[0], POINT_ORDER.index(k[1]))):
@@ -190,10 +185,10 @@ def summarize_run(
 
     d_series = overturning_series(df)
     for name in d_series.columns:
-        m = re.match(r"^car(\d+)_(?:(front|rear)_bogie_)?(d1|d2)$", name)
-        if m is None:
+        parsed = parse_overturning_column(name)
+        if parsed is None:
             continue
-        car, bogie, coef = int(m[1]), m[2], m[3]
+        car, bogie, coef = parsed
         peak = float(d_series[name].max())
         exceeded = bool(peak > OVERTURNING_LIMIT)
         grade = f"exceeds {OVERTURNING_LIMIT:g}" if exceeded else "ok"

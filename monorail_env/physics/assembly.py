@@ -8,7 +8,7 @@ that costs a fifth of the full tree per step. No MuJoCo contacts, springs or act
 force element is in the kernel's tables, built here from the same layout as the bodies.
 
 With ``car_body.flexible.enabled`` each car body is two free bodies, its front half (named as the
-car) and its rear half (``REAR_HALF_SUFFIX``), joined at the car's centre by kernel bushings
+car) and its rear half (``names.rear_half_name``), joined at the car's centre by kernel bushings
 (vehicle.flexible); every element attached to the car body goes to the half its point is on.
 """
 
@@ -20,8 +20,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from ..names import BOGIES, damper_name, inter_car_damper_name, rear_half_name
 from ..sensors.accelerometers import floor_points
-from ..vehicle.flexible import REAR_HALF_SUFFIX, flexible_body
+from ..vehicle.flexible import flexible_body
 from ..vehicle.layout import GRAVITY_MPS2, GUIDE, RUNNING, STABILIZING, CarLayout, TrainLayout
 from . import kernel as K
 from .stability import explicit_step_limit_s
@@ -233,7 +234,7 @@ def build_mjcf(layout: TrainLayout, sim_dt_s: float, beam_length_m: float = 0.0,
         zc, hz = (body_top + body_bottom) / 2, (body_top - body_bottom) / 2
         if v.car_body.flexible.enabled:
             fb = flexible_body(car, v.car_body.flexible)
-            for name, sign in ((car.name, 1.0), (car.name + REAR_HALF_SUFFIX, -1.0)):
+            for name, sign in ((car.name, 1.0), (rear_half_name(car.index), -1.0)):
                 lines.append(f'    <body name="{name}" pos="{x_c:.9g} 0 {car.body_z_m:.9g}">')
                 lines.append(f'      <freejoint name="{name}_free"/>')
                 lines.append(f'      <inertial pos="{sign * fb.half_com_offset_m:.12g} 0 0" '
@@ -328,9 +329,10 @@ def _add_inter_car_dampers(layout: TrainLayout, car_part, add_damper, first_row:
         front, rear = layout.cars[cp.front_car], layout.cars[cp.rear_car]
         if icd.damping_Nspm > 0.0:
             for side, lab in ((1, "l"), (-1, "r")):
-                add(f"{cp.name}_yaw_damper_{lab}", front, rear, side * icd.half_spacing_m, (1, 0, 0), icd.damping_Nspm)
+                add(inter_car_damper_name(cp.index, "yaw", lab), front, rear, side * icd.half_spacing_m, (1, 0, 0),
+                    icd.damping_Nspm)
         if icd.lateral_damping_Nspm > 0.0:
-            add(f"{cp.name}_shear_damper", front, rear, 0.0, (0, 1, 0), icd.lateral_damping_Nspm)
+            add(inter_car_damper_name(cp.index, "shear"), front, rear, 0.0, (0, 1, 0), icd.lateral_damping_Nspm)
     return rows
 
 
@@ -418,7 +420,7 @@ def _add_body_joints(layout: TrainLayout, body, add_bush, bush_i: list, bush_f: 
     rows: list[int] = []
     for car in layout.cars:
         fb = flexible_body(car, layout.vehicle.car_body.flexible)
-        front, rear = body(car.name), body(car.name + REAR_HALF_SUFFIX)
+        front, rear = body(car.name), body(rear_half_name(car.index))
         # net static vertical force and moment about the car's centre (pitch, y) on each half
         load = {front: [-fb.half_mass_kg * g, fb.half_mass_kg * g * fb.half_com_offset_m],
                 rear: [-fb.half_mass_kg * g, -fb.half_mass_kg * g * fb.half_com_offset_m]}
@@ -462,7 +464,7 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
     def car_part(car: CarLayout, x_in_car_m: float) -> int:
         """The body an element attached at x along the car is on: the car body, or the half of a
         flexible one (x < 0: the rear half; the centre belongs to the front half)."""
-        return body(car.name + REAR_HALF_SUFFIX) if flexible and x_in_car_m < 0.0 else body(car.name)
+        return body(rear_half_name(car.index)) if flexible and x_in_car_m < 0.0 else body(car.name)
 
     # rows of the tables, made arrays at the end
     tyre_i: list[tuple[int, ...]] = []
@@ -511,7 +513,7 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
         cb_front = body(car.name)
         car_i.append((cb_front, dof(cb_front)))
         sink = car.sink_m
-        for bogie in car.bogies:
+        for bogie_key, bogie in zip(BOGIES, car.bogies, strict=True):
             bb = body(bogie.name)
             origin = bogie_body_origin_m(bogie, all(body(tyre.name) < 0 for tyre in bogie.tyres))
             b_index = len(bogie_names)
@@ -562,12 +564,12 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
             add_bush(f"{bogie.name}_lateral_bump_stop", bb, pa, cb, pb,
                      gap=(0, sec.bump_stop_gap_m, 0), kgap=(0, sec.bump_stop_stiffness_Npm, 0))
             pa, pb = pts(sec.lateral_damper_height_m)
-            add_damper(f"{bogie.name}_lateral_damper", bb, pa, cb, pb, (0, 1, 0),
+            add_damper(damper_name(car.index, bogie_key, "lateral"), bb, pa, cb, pb, (0, 1, 0),
                        sec.lateral_damper_damping_Nspm, sec.lateral_damper_blowoff_force_N,
                        sec.damper_post_blowoff_ratio, v.mr_damper.lateral)
             for side, lab in ((1, "l"), (-1, "r")):
                 pa, pb = pts(sec.vertical_damper_height_m, side * sec.vertical_damper_half_spacing_m)
-                add_damper(f"{bogie.name}_vertical_damper_{lab}", bb, pa, cb, pb, (0, 0, 1),
+                add_damper(damper_name(car.index, bogie_key, "vertical", lab), bb, pa, cb, pb, (0, 0, 1),
                            sec.vertical_damper_damping_Nspm, sec.vertical_damper_blowoff_force_N,
                            sec.damper_post_blowoff_ratio, v.mr_damper.vertical)
 

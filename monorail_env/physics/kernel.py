@@ -71,7 +71,7 @@ BO_FORCE, BO_DEFLECTION, BO_NCOL = 0, 3, 6
 DI_A, DI_ADOF, DI_B, DI_BDOF, DI_MODE = 0, 1, 2, 3, 4
 #: Damper modes: the passive hydraulic damper; an MR damper commanded by force (the realised force
 #: is the feasible one closest to the lagged command); an MR damper commanded by coil current; an MR
-#: damper commanded by a damping ratio r to the passive damper (the realised force is the feasible
+#: damper commanded by a force ratio r to the passive damper (the realised force is the feasible
 #: one closest to r times the passive damper's force at this velocity; r = 1 is the passive damper);
 #: an MR damper commanded by a force added to the passive damper's force at this velocity (the
 #: realised force is the feasible one closest to the sum; 0 is the passive damper).
@@ -992,7 +992,7 @@ def _dampers(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt):
                 f_max = mr_force_magnitude(v, imax, p[DF_C0_OFF], p[DF_C0_ON], p[DF_FC_OFF],
                                            p[DF_FC_MAX], p[DF_I0], imax, p[DF_V0])
                 if mode == MODE_MR_DAMPING:
-                    # the damping ratio is what lags (the coil's field); the force follows the velocity
+                    # the force ratio is what lags (the coil's field); the force follows the velocity
                     # at once, as in the hydraulic damper, so r = 1 reproduces it wherever the MR can
                     want = max(state, 0.0) * abs(passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST]))
                 else:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 import weakref
 from collections.abc import Callable
 
@@ -23,11 +24,18 @@ from ..aero.wind import WindConfig, WindField
 from ..config import ConfigError, ScenarioConfig, VehicleConfig, load_scenario, load_vehicle
 from ..metrics import ISO2631_WD, ISO2631_WK, weighting_sos
 from ..metrics.sperling import sperling_weighting_filter_sos
+from ..names import (
+    angular_acceleration_column,
+    car_signal,
+    coupler_name,
+    floor_acceleration_column,
+    rear_half_name,
+    tyre_force_column,
+)
 from ..sensors.accelerometers import ANGULAR, DIRECTIONS, POINTS, floor_points
 from ..track.alignment import SampledAlignment
 from ..track.beam import build_alignment, build_surface
 from ..track.irregularity import n_samples as _n_samples
-from ..vehicle.flexible import REAR_HALF_SUFFIX
 from ..vehicle.layout import GRAVITY_MPS2, GUIDE, RUNNING, STABILIZING, build_layout
 from . import callback, compile_cache
 from . import kernel as K
@@ -35,7 +43,7 @@ from .assembly import SPIN_SIGN_EPS_RADPS, bogie_body_origin_m, build_mjcf, buil
 from .readout import all_finite, take_mean_squares
 
 #: Clear beam behind the tail car at the start, and ahead of the head car at the end (m).
-# The filter pairs read as slices (take_weighted_acceleration_ms, take_iso2631_ms,
+# The filter pairs read as slices (take_weighted_acceleration_mean_square, take_iso2631_mean_square,
 # floor_velocity_estimate) must be neighbours, vertical first, in the kernel's layout.
 if not (K.F_SPERLING_LATERAL == K.F_SPERLING_VERTICAL + 1 and K.F_ISO_WD == K.F_ISO_WK + 1):
     raise ImportError("physics.kernel: each (vertical, lateral) weighting-filter pair must be neighbours")
@@ -79,6 +87,11 @@ def ride_filter_bank(fs_hz: float) -> np.ndarray:
     identity = np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0])
     padded = [np.vstack([b, np.tile(identity, (n_sec - b.shape[0], 1))]) for b in banks]
     return np.ascontiguousarray(np.vstack(padded))
+
+
+def _deprecated(old: str, new: str) -> None:
+    """A ``DeprecationWarning`` for a renamed ``TrainSimulator`` member, pointing at its caller."""
+    warnings.warn(f"TrainSimulator.{old} is deprecated; use TrainSimulator.{new}", DeprecationWarning, stacklevel=3)
 
 
 class SimulationDiverged(RuntimeError):
@@ -131,8 +144,8 @@ class TrainSimulator:
         self.profile_ds_m = surface.ds_m
         self.gp = np.zeros(K.GP_NCOL)
         self.scratch = np.zeros(K.scratch_size(len(t.bogie_names)))
-        self.damper_command_N = np.zeros(len(t.damp_names))
-        #: Each damper's command at rest (reset and settling): 1 for damping-ratio mode, else 0.
+        self._damper_command = np.zeros(len(t.damp_names))  # the kernel reads it: updated in place only
+        #: Each damper's command at rest (reset and settling): 1 (the force ratio) for "damping" mode, else 0.
         self.damper_rest_command = np.zeros(len(t.damp_names))
         self.outputs = K.empty_outputs(len(t.tyre_names), len(t.bush_names), len(t.damp_names), sc.n_cars)
         self._spin_rates = self.outputs["tyre_out"][:, K.TO_SPIN_ABS]  # a view: checked after each step
@@ -150,7 +163,7 @@ class TrainSimulator:
             "xpos": d.xpos, "xmat": d.xmat, "xipos": d.xipos, "qvel": d.qvel,
             "qfrc": d.qfrc_applied, "tyre_i": t.tyre_i, "tyre_f": t.tyre_f, "bogie_i": t.bogie_i,
             "car_i": t.car_i, "bush_i": t.bush_i, "bush_f": t.bush_f, "damp_i": t.damp_i,
-            "damp_f": t.damp_f, "damp_cmd": self.damper_command_N, "gp": self.gp, "frames": self.frames,
+            "damp_f": t.damp_f, "damp_cmd": self._damper_command, "gp": self.gp, "frames": self.frames,
             "profiles": self.profiles, "scratch": self.scratch, **self.outputs,
             "qacc": d.qacc, "sens_points": self._sensor_table(),
             "sos": self.sensor_sos, "filt_state": self.filter_state, "acc_accum": self.weighted_acc_accum,
@@ -310,7 +323,7 @@ class TrainSimulator:
         self._set_tyre_runout(seed)
         for arr in self.outputs.values():
             arr[:] = 0.0
-        self.damper_command_N[:] = self.damper_rest_command
+        self._damper_command[:] = self.damper_rest_command
         self.outputs["damp_out"][:, K.DO_STATE] = self.damper_rest_command
         self.filter_state[:] = 0.0
         self.weighted_acc_accum[:] = 0.0
@@ -342,11 +355,6 @@ class TrainSimulator:
             raise ValueError(f"speed_mps = {speed_mps!r}: must be a finite speed >= 0 m/s")
         self.gp[K.GP_VREF] = v
 
-    @property
-    def speed_reference_mps(self) -> float:
-        """The speed controller's set speed now (m/s)."""
-        return float(self.gp[K.GP_VREF])
-
     def _set_tyre_runout(self, seed: int | None) -> None:
         """Each tyre's run-out coefficients (``vehicle.tyre_nonuniformity``) with its phases for ``seed``.
 
@@ -373,25 +381,35 @@ class TrainSimulator:
         t.tyre_f[:, K.TF_RUNOUT_COS:K.TF_RUNOUT_COS + n_max] = amp * np.cos(phase)
         t.tyre_f[:, K.TF_RUNOUT_SIN:K.TF_RUNOUT_SIN + n_max] = -amp * np.sin(phase)
 
-    def _take_ms(self, vertical_filter: int) -> np.ndarray:
+    def _take_mean_squares(self, vertical_filter: int) -> np.ndarray:
         """Mean squares of the (vertical, lateral) filter pair starting at ``vertical_filter`` (the
         pairs are neighbours in the kernel's layout, checked at import), those accumulators reset;
         a new array (n_cars, 3 points, 2)."""
         out = np.empty((self.scenario.n_cars, K.N_SENSOR_POINTS, 2))
         return take_mean_squares(self.weighted_acc_accum, vertical_filter, out)
 
-    def take_weighted_acceleration_ms(self) -> np.ndarray:
+    def take_weighted_acceleration_mean_square(self) -> np.ndarray:
         """Mean square (m^2/s^4) of the Sperling B(f)-weighted floor accelerations since the last call.
 
         Shape (n_cars, 3 points, 2 directions: vertical, lateral); filtered at the physics rate in
         the kernel (``ride_sensors=True``). Resets these accumulators only.
         """
-        return self._take_ms(K.F_SPERLING_VERTICAL)
+        return self._take_mean_squares(K.F_SPERLING_VERTICAL)
 
-    def take_iso2631_ms(self) -> np.ndarray:
+    def take_iso2631_mean_square(self) -> np.ndarray:
         """Mean square (m^2/s^4) of the ISO 2631-1 weighted floor accelerations since the last call:
         (n_cars, 3 points, [Wk vertical, Wd lateral]). Resets these accumulators only."""
-        return self._take_ms(K.F_ISO_WK)
+        return self._take_mean_squares(K.F_ISO_WK)
+
+    def take_weighted_acceleration_ms(self) -> np.ndarray:
+        """Deprecated name of ``take_weighted_acceleration_mean_square`` ("ms" read as milliseconds)."""
+        _deprecated("take_weighted_acceleration_ms", "take_weighted_acceleration_mean_square")
+        return self.take_weighted_acceleration_mean_square()
+
+    def take_iso2631_ms(self) -> np.ndarray:
+        """Deprecated name of ``take_iso2631_mean_square``."""
+        _deprecated("take_iso2631_ms", "take_iso2631_mean_square")
+        return self.take_iso2631_mean_square()
 
     def floor_point_offsets_m(self) -> np.ndarray:
         """The floor accelerometer points in each car body's frame (n_cars, 3 points, xyz; m)."""
@@ -474,7 +492,7 @@ class TrainSimulator:
             s_car = s_head - car.s_offset_m
             self._pose_free_body(car.name, s_car, car.body_z_m, v)
             if self.flexible_car_body:  # the rear half shares the car's centre as its origin
-                self._pose_free_body(car.name + REAR_HALF_SUFFIX, s_car, car.body_z_m, v)
+                self._pose_free_body(rear_half_name(car.index), s_car, car.body_z_m, v)
             self.outputs["car_out"][c_row, K.CO_S] = s_car
             for bogie in car.bogies:
                 origin = bogie_body_origin_m(bogie, self.spin_in_kernel)
@@ -548,7 +566,7 @@ class TrainSimulator:
             self._car_lengths_m = np.array([car.length_m for car in self.layout.cars])
             ids = self.tables.car_i[:, K.BI_BODY].astype(int)
             if self.flexible_car_body:  # each half takes half, at its own centre of mass
-                rear = np.array([mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, car.name + REAR_HALF_SUFFIX)
+                rear = np.array([mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, rear_half_name(car.index))
                                  for car in self.layout.cars])
                 self._wind_bodies = [(ids, 0.5), (rear, 0.5)]
             else:
@@ -658,13 +676,23 @@ class TrainSimulator:
         self.tables.damp_i[idx, K.DI_MODE] = self.DAMPER_MODES[mode]
         rest = 1.0 if mode == "damping" else 0.0
         self.damper_rest_command[idx] = rest
-        self.damper_command_N[idx] = rest
+        self._damper_command[idx] = rest
         self.outputs["damp_out"][idx, K.DO_STATE] = rest
 
     @property
     def damper_command(self) -> np.ndarray:
-        """Per-damper command (N or A by mode), read by the kernel at every physics step."""
-        return self.damper_command_N
+        """Per-damper command, one entry per damper, read by the kernel at every physics step (write into
+        it; it is the kernel's buffer). Its unit is the damper's mode's (``set_damper_mode``): N in
+        "force" mode (the force on the car body along the axis) and in "passive_offset" mode (added to
+        the passive force), A in "current" mode, a dimensionless ratio to the passive damper's force in
+        "damping" mode (1 at rest); "passive" dampers ignore it."""
+        return self._damper_command
+
+    @property
+    def damper_command_N(self) -> np.ndarray:
+        """Deprecated name of ``damper_command`` (whose unit is N, A or a ratio by the damper's mode)."""
+        _deprecated("damper_command_N", "damper_command")
+        return self._damper_command
 
     # ------------------------------------------------------------------ named views of the outputs
     # Views (no copies) of the kernel's output tables by quantity, so that envs and agents do not
@@ -741,15 +769,15 @@ class TrainSimulator:
         t = self.tables
         cols = ["time_s"]
         for c in range(self.scenario.n_cars):
-            cols += [f"car{c}_s_m", f"car{c}_speed_mps"]
-            cols += [f"car{c}_{p}_acc_{d}_mps2" for p in POINTS for d in DIRECTIONS]
-            cols += [f"car{c}_angacc_{a}_radps2" for a in ANGULAR]
+            cols += [car_signal(c, "s_m"), car_signal(c, "speed_mps")]
+            cols += [floor_acceleration_column(c, p, d) for p in POINTS for d in DIRECTIONS]
+            cols += [angular_acceleration_column(c, a) for a in ANGULAR]
         for name in t.tyre_names:
-            cols += [f"{name}_radial_N", f"{name}_side_N", f"{name}_long_N"]
+            cols += [tyre_force_column(name, component) for component in ("radial", "side", "long")]
         for name in t.damp_names:
             cols += [f"{name}_velocity_mps", f"{name}_stroke_m", f"{name}_force_N"]
         for k in range(len(t.coupler_front_bush)):
-            cols += [f"coupler{k}_force_N", f"coupler{k}_deflection_m"]
+            cols += [f"{coupler_name(k)}_force_N", f"{coupler_name(k)}_deflection_m"]
         cols += ["traction_force_per_car_N"]
         return cols
 

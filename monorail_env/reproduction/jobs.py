@@ -6,6 +6,7 @@ returns small arrays and numbers (no DataFrames of the whole run) to keep the po
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,20 +14,30 @@ import numpy as np
 
 from ..config import deep_update, load_scenario, load_vehicle
 from ..metrics import acceleration_psd, overturning_series, sperling_index
+from ..names import (
+    BOGIES,
+    TYRE_LABELS,
+    angular_acceleration_column,
+    car_signal,
+    floor_acceleration_column,
+    overturning_column,
+    tyre_force_column,
+    tyre_name,
+)
 from ..physics.simulator import TrainSimulator
 
 #: Channels of the paper's Fig. 9: floor-centre vertical and transverse, body pitch and yaw.
-PSD_CHANNELS = {
-    "vertical": "car{c}_centre_acc_vertical_mps2",
-    "lateral": "car{c}_centre_acc_lateral_mps2",
-    "pitch": "car{c}_angacc_pitch_radps2",
-    "yaw": "car{c}_angacc_yaw_radps2",
+PSD_CHANNELS: dict[str, Callable[[int], str]] = {
+    "vertical": lambda c: floor_acceleration_column(c, "centre", "vertical"),
+    "lateral": lambda c: floor_acceleration_column(c, "centre", "lateral"),
+    "pitch": lambda c: angular_acceleration_column(c, "pitch"),
+    "yaw": lambda c: angular_acceleration_column(c, "yaw"),
 }
 #: Welch segment for the PSDs (s): 0.25 Hz resolution.
 PSD_SEGMENT_S = 4.0
 #: Running and stabilizing tyre channels of the paper's Figs. 11 and 12.
-RUNNING_LABELS = ("fl", "fr", "rl", "rr")
-STAB_LABELS = ("l", "r")
+RUNNING_LABELS = TYRE_LABELS["running"]
+STAB_LABELS = TYRE_LABELS["stabilizing"]
 #: Sample rate of the curve force traces kept for the figures (Hz).
 TRACE_RATE_HZ = 50.0
 
@@ -78,15 +89,15 @@ def run_straight(job: StraightJob) -> dict[str, Any]:
     for c in range(job.n_cars):
         entry: dict[str, Any] = {"car_index": c}
         for direction in ("vertical", "lateral"):
-            x = run[f"car{c}_centre_acc_{direction}_mps2"].to_numpy()
+            x = run[floor_acceleration_column(c, "centre", direction)].to_numpy()
             entry[f"W_{direction}"] = sperling_index(x, fs, direction).mean
             entry[f"rms_{direction}"] = float(np.sqrt(np.mean(x**2)))
         for axis in ("pitch", "yaw"):
-            x = run[f"car{c}_angacc_{axis}_radps2"].to_numpy()
+            x = run[angular_acceleration_column(c, axis)].to_numpy()
             entry[f"rms_{axis}"] = float(np.sqrt(np.mean(x**2)))
         if job.psd:
-            for name, pattern in PSD_CHANNELS.items():
-                res = acceleration_psd(run[pattern.format(c=c)].to_numpy(), fs, segment_s=PSD_SEGMENT_S)
+            for name, column in PSD_CHANNELS.items():
+                res = acceleration_psd(run[column(c)].to_numpy(), fs, segment_s=PSD_SEGMENT_S)
                 entry[f"psd_{name}"] = res.psd
                 entry["psd_freq_hz"] = res.freq_hz
         cars.append(entry)
@@ -107,16 +118,15 @@ def run_curve(job: CurveJob) -> dict[str, Any]:
     step = max(1, int(round(sim.scenario.record_rate_hz / TRACE_RATE_HZ)))
     cars = []
     for c in range(job.n_cars):
-        traces: dict[str, np.ndarray] = {"s_m": run[f"car{c}_s_m"].to_numpy()[::step]}
-        for bogie in ("front", "rear"):
-            for lab in RUNNING_LABELS:
-                col = f"car{c}_{bogie}_bogie_running_{lab}_radial_N"
-                traces[f"{bogie}_running_{lab}"] = run[col].to_numpy()[::step]
-            for lab in STAB_LABELS:
-                traces[f"{bogie}_stabilizing_{lab}"] = (
-                    run[f"car{c}_{bogie}_bogie_stabilizing_{lab}_radial_N"].to_numpy()[::step])
+        traces: dict[str, np.ndarray] = {"s_m": run[car_signal(c, "s_m")].to_numpy()[::step]}
+        for bogie in BOGIES:
+            for kind, labels in (("running", RUNNING_LABELS), ("stabilizing", STAB_LABELS)):
+                for lab in labels:
+                    col = tyre_force_column(tyre_name(c, bogie, kind, lab), "radial")
+                    traces[f"{bogie}_{kind}_{lab}"] = run[col].to_numpy()[::step]
         cars.append({
-            "car_index": c, "D1": float(ser[f"car{c}_d1"].max()), "D2": float(ser[f"car{c}_d2"].max()),
+            "car_index": c, "D1": float(ser[overturning_column(c, "d1")].max()),
+            "D2": float(ser[overturning_column(c, "d2")].max()),
             "traces": traces,
         })
     curve_start = float(sim.scenario.track.lead_in_m)

@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..names import ANGULAR_AXES, DIRECTIONS, FLOOR_POINTS
 from ..vehicle.layout import GRAVITY_MPS2
 
-#: Measuring points per car, in this order (names used in recorded columns).
-POINTS = ("front", "centre", "rear")
-#: Linear channels in the car-body frame: x, y, z.
-DIRECTIONS = ("longitudinal", "lateral", "vertical")
-ANGULAR = ("roll", "pitch", "yaw")
+#: Measuring points per car, in this order (names used in recorded columns: ``names.FLOOR_POINTS``).
+POINTS = FLOOR_POINTS
+#: (DIRECTIONS, re-exported: the linear channels in the car-body frame, x, y, z.)
+#: Angular channels: about x, y, z (``names.ANGULAR_AXES``).
+ANGULAR = ANGULAR_AXES
 
 
 def floor_points(layout) -> np.ndarray:

@@ -28,10 +28,9 @@ from dataclasses import dataclass
 
 from ..config import ConfigError
 from ..config.schema import FlexibleCarBodyConfig
+from ..names import REAR_HALF_SUFFIX as REAR_HALF_SUFFIX  # re-exported: declared in names
 from .layout import CarLayout
 
-#: Name of a flexible car body's rear half: the car's name plus this (the front half keeps the name).
-REAR_HALF_SUFFIX = "_rear_half"
 #: Axes of the joint's rotational springs, in order: the half's x, y and z.
 JOINT_AXES = ("torsion", "vertical_bending", "lateral_bending")
 

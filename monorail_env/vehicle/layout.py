@@ -10,16 +10,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..config.schema import LOAD_CASES, VehicleConfig
+from ..names import BOGIES, TYRE_KINDS, TYRE_LABELS, bogie_name, car_name, coupler_name, tyre_name
 
 GRAVITY_MPS2 = 9.81
 #: Tyre kinds, also the integer codes used by the force kernel.
 RUNNING, GUIDE, STABILIZING = 0, 1, 2
-TYRE_KIND_NAMES = ("running", "guide", "stabilizing")
+TYRE_KIND_NAMES = TYRE_KINDS  # names.TYRE_KINDS, in the codes' order
 #: Beam-profile columns (see track.irregularity.BeamProfiles.as_array).
 PROFILE_RUNNING_LEFT, PROFILE_RUNNING_RIGHT = 0, 1
 PROFILE_GUIDE_LEFT, PROFILE_GUIDE_RIGHT = 2, 3
 PROFILE_STAB_LEFT, PROFILE_STAB_RIGHT = 4, 5
-BOGIE_NAMES = ("front", "rear")
+BOGIE_NAMES = BOGIES
 _SIDE_PROFILE_COLUMN = {
     (GUIDE, 1): PROFILE_GUIDE_LEFT, (GUIDE, -1): PROFILE_GUIDE_RIGHT,
     (STABILIZING, 1): PROFILE_STAB_LEFT, (STABILIZING, -1): PROFILE_STAB_RIGHT,
@@ -195,12 +196,12 @@ def build_layout(
         bogies = []
         for b, bname in enumerate(BOGIE_NAMES):
             x_b = half_b if b == 0 else -half_b
-            prefix = f"car{c}_{bname}_bogie"
+            prefix = bogie_name(c, bname)
             tyres: list[TyreLayout] = []
             zr = ty.running.radius_m - bg.cg_height_m  # tyre centre above the bogie CG (undeflected)
-            for lab, dx, side in (("fl", 1, 1), ("fr", 1, -1), ("rl", -1, 1), ("rr", -1, -1)):
+            for lab, dx, side in zip(TYRE_LABELS["running"], (1, 1, -1, -1), (1, -1, 1, -1), strict=True):
                 tyres.append(TyreLayout(
-                    f"{prefix}_running_{lab}", lab, RUNNING, side,
+                    tyre_name(c, bname, "running", lab), lab, RUNNING, side,
                     PROFILE_RUNNING_LEFT if side > 0 else PROFILE_RUNNING_RIGHT,
                     (dx * bg.running_wheelbase_m / 2, side * bg.running_tyre_half_track_m, zr),
                     ty.running.radius_m, ty.running.mass_kg, ty.running.spin_inertia_kgm2, run_load,
@@ -208,15 +209,15 @@ def build_layout(
                 ))
             half_w = beam_width_m / 2
             side_tyres = (
-                (GUIDE, ty.guide, ("fl", "fr", "rl", "rr"), bg.guide_tyre_height_m, (1, 1, -1, -1)),
-                (STABILIZING, ty.stabilizing, ("l", "r"), bg.stabilizing_tyre_height_m, (0, 0)),
+                (GUIDE, ty.guide, TYRE_LABELS["guide"], bg.guide_tyre_height_m, (1, 1, -1, -1)),
+                (STABILIZING, ty.stabilizing, TYRE_LABELS["stabilizing"], bg.stabilizing_tyre_height_m, (0, 0)),
             )
             for kind, tc, labels, z_t, dxs in side_tyres:
                 pre = tc.preload_N / tc.radial_stiffness_Npm
                 for lab, dx in zip(labels, dxs, strict=True):
                     side = 1 if lab.endswith("l") else -1
                     tyres.append(TyreLayout(
-                        f"{prefix}_{TYRE_KIND_NAMES[kind]}_{lab}", lab, kind, side,
+                        tyre_name(c, bname, TYRE_KINDS[kind], lab), lab, kind, side,
                         _SIDE_PROFILE_COLUMN[(kind, side)],
                         (dx * bg.guide_wheelbase_m / 2, side * (half_w + tc.radius_m - pre),
                          z_t - bg.cg_height_m),
@@ -226,7 +227,7 @@ def build_layout(
                 prefix, x_b, bogie_z, bg.frame_mass_kg, bg.frame_inertia_kgm2, tuple(tyres),
             ))
         cars.append(CarLayout(
-            c, variant_name, f"car{c}", s_offset, lengths[c], n_pass, m_body, inertia,
+            c, variant_name, car_name(c), s_offset, lengths[c], n_pass, m_body, inertia,
             z_cg - deflection, cb.floor_height_m - deflection, deflection, tuple(bogies),
         ))
 
@@ -238,7 +239,7 @@ def build_layout(
         pivot_r = (rear.length_m / 2 - cp.pivot_inset_m, 0.0, cp.height_m - rear.body_z_m - rear.sink_m)
         s_bar = front.s_offset_m + front.length_m / 2  # the joint between the two cars' over-coupler ends
         couplers.append(CouplerLayout(
-            k, f"coupler{k}", k, k + 1, pivot_f, pivot_r, s_bar,
+            k, coupler_name(k), k, k + 1, pivot_f, pivot_r, s_bar,
             cp.height_m - (front.sink_m + rear.sink_m) / 2, 2 * cp.pivot_inset_m,
             cp.bar_mass_kg, cp.bar_inertia_kgm2,
         ))

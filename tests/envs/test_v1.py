@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 from env_helpers import make
 
-from monorail_env.envs.monorail_train import DAMPING_RATIO_MAX, REFERENCE_WEIGHTED_MS, damping_ratio
+from monorail_env.envs import action_modes
+from monorail_env.envs.action_modes import FORCE_RATIO_MAX, force_ratio
+from monorail_env.envs.monorail_train import REFERENCE_WEIGHTED_MS
 from monorail_env.physics import kernel as K
 
 
@@ -24,9 +26,19 @@ def _episode(env, action, seed=3):
             return total, info
 
 
-def test_damping_ratio_mapping():
+def test_force_ratio_mapping():
     a = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
-    np.testing.assert_allclose(damping_ratio(a), [0.0, 0.5, 1.0, math.sqrt(DAMPING_RATIO_MAX), DAMPING_RATIO_MAX])
+    np.testing.assert_allclose(force_ratio(a), [0.0, 0.5, 1.0, math.sqrt(FORCE_RATIO_MAX), FORCE_RATIO_MAX])
+
+
+def test_the_damping_ratio_names_still_work_and_the_function_warns():
+    """``damping_ratio`` / ``DAMPING_RATIO_MAX`` were the force ratio's names before (a ratio of forces,
+    not the modal zeta): kept as deprecated aliases."""
+    a = np.array([-0.5, 0.0, 0.7])
+    with pytest.warns(DeprecationWarning, match="use force_ratio"):
+        old = action_modes.damping_ratio(a)
+    np.testing.assert_array_equal(old, force_ratio(a))
+    assert action_modes.DAMPING_RATIO_MAX == FORCE_RATIO_MAX == 8.0
 
 
 def test_damping_action_zero_rides_as_the_passive_dampers():
@@ -51,11 +63,11 @@ def test_realised_force_is_the_feasible_force_closest_to_ratio_times_passive(act
     a = np.full(env.action_space.shape, action, np.float32)
     for _ in range(30):  # 0.3 s: the 20 ms lag of the ratio has settled (e^-15)
         obs, _, _, _, info = env.step(a)
-    assert np.allclose(info["commanded_damping_ratio"], damping_ratio(a))
+    assert np.allclose(info["commanded_damping_ratio"], force_ratio(a))
     sim = env.simulator
     v = sim.outputs["damp_out"][env._ctrl_idx, K.DO_VREL]
     p = sim.tables.damp_f[env._ctrl_idx]
-    r = float(damping_ratio(np.array(action)))
+    r = float(force_ratio(np.array(action)))
     for i in range(len(v)):
         passive = abs(K.passive_damper_force.py_func(v[i], p[i, K.DF_C], p[i, K.DF_BLOW], p[i, K.DF_POST]))
         args = (p[i, K.DF_C0_OFF], p[i, K.DF_C0_ON], p[i, K.DF_FC_OFF], p[i, K.DF_FC_MAX], p[i, K.DF_I0],

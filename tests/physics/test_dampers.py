@@ -125,6 +125,15 @@ def test_the_python_force_law_equals_the_compiled_one_on_a_grid_of_velocities_an
     np.testing.assert_array_equal(sim.damper_full_current_force_N(-v_ref), -expected)
 
 
+def test_damper_command_N_is_a_deprecated_name_of_the_same_buffer():
+    """``damper_command_N`` held N, A or a force ratio by the mode; ``damper_command`` is its name now."""
+    sim = make_sim(n_cars=1)
+    with pytest.warns(DeprecationWarning, match="use TrainSimulator.damper_command"):
+        old = sim.damper_command_N
+    old[2] = 0.25
+    assert sim.damper_command[2] == 0.25 and old is sim.damper_command
+
+
 def test_bad_damper_mode_or_index_is_refused():
     sim = make_sim(n_cars=1)
     with pytest.raises(ValueError, match="mode = 'semi'"):

@@ -171,12 +171,12 @@ def test_kernel_ride_sensors_equal_offline_weighting_of_the_recorded_acceleratio
     from monorail_env.physics.simulator import VELOCITY_ESTIMATE_TAU_S
 
     lead = sim.run(duration_s=2.0, record_rate_hz=1000.0)  # both filters forget their start here
-    sim.take_weighted_acceleration_ms()
-    sim.take_iso2631_ms()
+    sim.take_weighted_acceleration_mean_square()
+    sim.take_iso2631_mean_square()
     velocity0 = sim.floor_velocity_estimate()  # the integrator has seen lead[:-1]
     tail = sim.run(duration_s=4.0, record_rate_hz=1000.0)
-    kernel_ms = sim.take_weighted_acceleration_ms()
-    kernel_iso = sim.take_iso2631_ms()
+    kernel_ms = sim.take_weighted_acceleration_mean_square()
+    kernel_iso = sim.take_iso2631_mean_square()
     velocity = sim.floor_velocity_estimate()
     run = pd.concat([lead, tail], ignore_index=True)
     n_tail = len(tail)
@@ -197,6 +197,24 @@ def test_kernel_ride_sensors_equal_offline_weighting_of_the_recorded_acceleratio
                 # the kernel projects gravity with the pose one step later than the recording does:
                 # g times a ~1e-5 rad angle difference, integrated over tau: up to ~2e-4 m/s here
                 assert velocity[c, p, d] == pytest.approx(v[-1], rel=0.02, abs=3e-4)
+
+
+def test_the_former_ms_names_warn_and_take_the_same_mean_squares():
+    """``take_weighted_acceleration_ms`` / ``take_iso2631_ms`` ("ms" read as milliseconds) are
+    deprecated aliases of the ``*_mean_square`` methods: the same values, the same reset."""
+    sim = make_sim(n_cars=1, speed_kmh=60.0, irregularity={"track_class": "B"}, seed=4)
+    sim.step(300)
+    for old, new in (("take_weighted_acceleration_ms", "take_weighted_acceleration_mean_square"),
+                     ("take_iso2631_ms", "take_iso2631_mean_square")):
+        saved = sim.weighted_acc_accum.copy()
+        want = getattr(sim, new)()
+        after_new = sim.weighted_acc_accum.copy()
+        sim.weighted_acc_accum[:] = saved
+        with pytest.warns(DeprecationWarning, match=f"TrainSimulator.{old} is deprecated; use TrainSimulator.{new}"):
+            got = getattr(sim, old)()
+        assert (want > 0).all()
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(sim.weighted_acc_accum, after_new)
 
 
 def test_internal_forces_conserve_momentum_and_angular_momentum():

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from physics_oracles import speed_reference_mps
 
 from monorail_env.physics.speed_reference import ProfileFollower
 from monorail_env.track.route import load_line
@@ -68,7 +69,7 @@ def test_the_simulator_runs_on_a_given_alignment_and_checks_the_set_speed() -> N
     assert float(sim.car_position_m[0]) == pytest.approx(300.0 + 10.0 * sim.settle_time_s, abs=0.5)
     assert float(sim.car_speed_mps[0]) == pytest.approx(10.0, abs=0.05)
     sim.set_speed_reference_mps(5.0)
-    assert sim.speed_reference_mps == 5.0
+    assert speed_reference_mps(sim) == 5.0
     for bad in (-1.0, float("nan")):
         with pytest.raises(ValueError, match="speed_mps"):
             sim.set_speed_reference_mps(bad)

@@ -36,7 +36,7 @@ def rides():
     for f in ("mujoco", "kernel"):
         sim = _sim(f)
         df = sim.run(3.0, record_rate_hz=500, progress=False)
-        ms = sim.take_weighted_acceleration_ms()  # (cars, points, [vertical, lateral])
+        ms = sim.take_weighted_acceleration_mean_square()  # (cars, points, [vertical, lateral])
         out[f] = (sim, df, ms)
     return out
 
