@@ -968,7 +968,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             if error is not None:
                 raise error
             if self._twin is not None:
-                ms_base = self._twin.take_weighted_acceleration_ms()
+                ms_base = self._twin.take_weighted_acceleration_mean_square()
             ms = np.empty(self._ms_sum.shape)
             head, tail = self._end_args or self._end_of_step_args()
             finite, worst_bogie, sum_vertical, sum_lateral, power_sum, speed = end_of_step(
