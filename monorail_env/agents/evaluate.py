@@ -31,7 +31,8 @@ the tables "profile"); the window start is drawn from the episode's seed alone (
 window, and the same beam, for the same seed, and more seeds cover more of the line. The rows carry
 ``window_start_m``. A policy trained on another family runs it with the line's speed, car-mass and
 route-preview observations off (``LINE_OBSERVATIONS_OFF``: its own observation); a v0 policy has no
-MonorailLine-v0 and is skipped. ``--envs``
+MonorailLine-v0 and is skipped. A policy trained on the line runs a straight or curve scenario on
+the scenario's id and beams with the line's observations (``envs.route_observations``). ``--envs``
 keeps the grid's ids among those named and adds the others (a route id such as MonorailCurve-v1 at
 its own speed and class; a straight id at 20/50/80 km/h, classes A-C); ``--speeds``, ``--classes``
 and ``--loads`` replace that axis for every id of the grid (so ``--speeds`` sets a route's speed;
