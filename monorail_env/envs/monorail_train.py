@@ -12,7 +12,6 @@ import dataclasses
 import math
 import os
 import textwrap
-import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -28,75 +27,52 @@ from ..config.schema import DEFAULT_VEHICLE, MAX_CARS, SERVICE_MAX_SPEED_KMH
 from ..config.schema import MAX_SIM_DT_S as SCHEMA_MAX_SIM_DT_S
 from ..config.validation import number
 from ..metrics.safety import OVERTURNING_LIMIT
-from ..metrics.sperling import (
-    AMPLITUDE_SQUARED_PER_ONESIDED_PSD,
-    MPS2_TO_CMPS2,
-    SPERLING_FILTER_EXPONENT,
-    sperling_from_weighted_rms,
-)
+from ..metrics.sperling import sperling_from_weighted_rms
 from ..physics import compile_cache
 from ..physics.assembly import TYRE_SPIN_FORMULATIONS
 from ..physics.kernel import compute_forces
 from ..physics.readout import all_finite
 from ..physics.simulator import START_MARGIN_M, SimulationDiverged, TrainSimulator
-from ..sensors.accelerometers import ANGULAR, POINTS
+from ..sensors.accelerometers import POINTS
 from ..vehicle.layout import GRAVITY_MPS2
+from . import observation, twin
 from .action_modes import ACTION_MODES, MODE_BY_NAME
 from .action_modes import DAMPING_RATIO_MAX as DAMPING_RATIO_MAX  # re-exported
 from .action_modes import damping_ratio as damping_ratio  # re-exported
+from .dampers import DAMPER_GROUPS as DAMPER_GROUPS  # re-exported
+from .dampers import REFERENCE_DAMPER_VELOCITY_MPS as REFERENCE_DAMPER_VELOCITY_MPS  # re-exported
+from .dampers import checked_controlled_dampers, select_dampers
 from .rendering import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, TrainRenderer, check_camera_name
+from .reward import MAX_D2_EXCESS_POWER as MAX_D2_EXCESS_POWER  # re-exported
+from .reward import REFERENCE_DAMPER_POWER_W as REFERENCE_DAMPER_POWER_W  # re-exported
+from .reward import REFERENCE_SPERLING as REFERENCE_SPERLING  # re-exported
+from .reward import REFERENCE_WEIGHTED_MEAN_SQUARE as REFERENCE_WEIGHTED_MEAN_SQUARE  # re-exported
+from .reward import REWARD_TERMS as REWARD_TERMS  # re-exported
+from .reward import d2_cost as d2_cost  # re-exported
+from .reward import d2_excess as d2_excess  # re-exported
+from .reward import d2_penalty as d2_penalty  # re-exported
+from .reward import diverged_reward, termination_term, train_reward
 from .settings import RESET_OPTIONS, EnvSettings
-from .step_statistics import OBSERVATION_BLOCKS, bogie_safety, clip_finite_action, end_of_step, fill_observation
-from .threads import Worker, usable_cores
+from .step_statistics import bogie_safety, clip_finite_action, end_of_step
+from .threads import usable_cores
+from .twin import TWIN_THREAD_MIN_CARS as TWIN_THREAD_MIN_CARS  # re-exported
 
 #: Largest physics step the env accepts (s): the scenario schema's limit (the four-car model
 #: diverges at 1.5 ms, measured; 1.25 ms is the largest step the fast variant uses).
 MAX_SIM_DT_S = SCHEMA_MAX_SIM_DT_S
-#: Sperling index whose weighted mean square is one unit of comfort cost: 2.5, the GB 5599-85
-#: passenger-car boundary between "excellent" and "good".
-REFERENCE_SPERLING = 2.5
-#: Weighted mean square (m^2/s^4) at which the filter-form Sperling index is REFERENCE_SPERLING:
-#: the inverse of W = (2 (100 a_w,rms)^2)^(1/6.67) (``metrics.sperling_from_weighted_rms``).
-REFERENCE_WEIGHTED_MS = REFERENCE_SPERLING ** (1.0 / SPERLING_FILTER_EXPONENT) / (
-    AMPLITUDE_SQUARED_PER_ONESIDED_PSD * MPS2_TO_CMPS2**2
-)
-#: Relative velocity (m/s) at which a damper's full-current force sets its force-command scale.
-REFERENCE_DAMPER_VELOCITY_MPS = 0.1
-#: Dissipated power per controlled damper (W) that costs one unit of energy penalty.
-REFERENCE_DAMPER_POWER_W = 100.0
+#: ``reward.REFERENCE_WEIGHTED_MEAN_SQUARE`` (m^2/s^4) by its earlier name ("ms": mean square).
+REFERENCE_WEIGHTED_MS = REFERENCE_WEIGHTED_MEAN_SQUARE
 #: What the comfort reward is measured against: nothing (the absolute weighted mean square), or a
 #: passive twin: the same train with passive dampers on the same beam, stepped alongside.
 COMFORT_BASELINES = ("none", "passive_twin")
 #: What ``info_level`` may be (see the class docstring's Episode End).
 INFO_LEVELS = ("full", "minimal")
-#: Largest ``d2_excess_power`` (a bound that catches typos): at 32 the p-norm of a D2 history is
-#: already its largest value within a factor n^(1/32) for n steps at that value (1.27 for 2000).
-MAX_D2_EXCESS_POWER = 32.0
-DAMPER_GROUPS = ("all", "lateral", "vertical")
-#: Reward terms, in the order they appear in ``info`` (their correctly rounded sum is the reward).
-REWARD_TERMS = ("reward_comfort_vertical", "reward_comfort_lateral", "reward_d2", "reward_energy",
-                "reward_termination")
-#: ``twin_thread=None`` steps the passive twin on a thread of its own from this many cars on: a
-#: single car's ten physics steps cost about what the thread's hand-off does (33-42 us on the
-#: reference VM), and stepping it so gained 1.02-1.05x where four cars gained 1.38-1.49x
-#: (``experiments/twin_thread_timing.py``).
-TWIN_THREAD_MIN_CARS = 2
 # What _step_begin leaves for _step_physics and _step_end: (action mode, damper command, divergence)
 _PendingStep = tuple[str, np.ndarray | None, SimulationDiverged | None]
 
 
 def _weight(name: str, value: Any) -> float:
     return number(name, value, lo=0.0)
-
-
-def _noise_pair(name: str, value: Any) -> tuple[float, float]:
-    """A float (both kinds of channel) or (linear m/s^2, angular rad/s^2), each >= 0."""
-    if isinstance(value, Sequence) and not isinstance(value, str):
-        if len(value) != 2:
-            raise ValueError(f"{name} = {value!r}: expected one number or two (linear m/s^2, angular rad/s^2)")
-        return _weight(f"{name}[0]", value[0]), _weight(f"{name}[1]", value[1])
-    v = _weight(name, value)
-    return v, v
 
 
 def _read_track(track: str | os.PathLike[str]) -> dict[str, Any]:
@@ -112,52 +88,6 @@ def _settling_diverged(cfg: Mapping[str, Any], exc: Exception) -> SimulationDive
         f"the train diverged while settling into equilibrium (sim_dt = {cfg['sim_dt']} s, speed_kmh = "
         f"{cfg['speed_kmh']}, track_class = {cfg['track_class']!r}): {exc}"
     )
-
-
-def d2_penalty(d2: float, threshold: float) -> float:
-    """((D2 - threshold) / (0.8 - threshold))^2 above the threshold, else 0: smooth (C1), 1 at the
-    0.8 limit, 4 at lift-off for threshold 0.6, so the agent feels D2 before it becomes unsafe."""
-    x = (d2 - threshold) / (OVERTURNING_LIMIT - threshold)
-    return x * x if x > 0.0 else 0.0
-
-
-def d2_cost(d2: float, threshold: float) -> float:
-    """The per-step CMDP cost (``info["cost"]``): 1.0 where the worst bogie's D2 is above
-    ``threshold``, else 0.0 (a NaN D2, a diverged step, is handled by the caller)."""
-    return 1.0 if d2 > threshold else 0.0
-
-
-def d2_excess(d2: Any, d2_twin: Any, power: float) -> Any:
-    """The D2 cost above the passive twin's (``d2_excess_weight`` weighs it). ``power`` 1:
-    ``max(0, D2 - D2_twin)``, only raising D2 over passive costs. ``power`` p > 1: the signed
-    ``(0.8 / p) * ((D2 / 0.8)^p - (D2_twin / 0.8)^p)``, whose sum over an episode compares the
-    p-norms of the two D2 histories, which tend to their maxima as p grows: the D2 maximum, the
-    statistic a safety floor is judged on, with the peaks of every step counted rather than only the
-    largest (slope 1 at the 0.8 limit, (D2 / 0.8)^(p - 1) below it). Scalars or arrays."""
-    if power == 1.0:
-        if type(d2) is float and type(d2_twin) is float:  # the env's per-step call: one subtraction, one max
-            return max(0.0, d2 - d2_twin)
-        return np.maximum(0.0, np.subtract(d2, d2_twin))
-    # numpy's pow for p > 1 (its SIMD pow differs from Python's ** in the last bits)
-    scale = OVERTURNING_LIMIT / power
-    return scale * (np.power(np.divide(d2, OVERTURNING_LIMIT), power)
-                    - np.power(np.divide(d2_twin, OVERTURNING_LIMIT), power))
-
-
-def _controlled_dampers(cd: Any) -> str | tuple[str, ...]:
-    """The ``controlled_dampers`` setting checked: a group name, or a tuple of distinct damper names
-    (whether they exist is checked against the train, once it is built)."""
-    if isinstance(cd, str):
-        if cd not in DAMPER_GROUPS:
-            raise ValueError(f"controlled_dampers = {cd!r}: allowed values are {list(DAMPER_GROUPS)} "
-                             "or a list of damper names")
-        return cd
-    if not isinstance(cd, Sequence) or not cd or not all(isinstance(x, str) for x in cd):
-        raise ValueError(f"controlled_dampers = {cd!r}: expected {list(DAMPER_GROUPS)} or a non-empty "
-                         "list of damper names")
-    if len(set(cd)) != len(cd):
-        raise ValueError(f"controlled_dampers = {list(cd)!r}: each damper may appear only once")
-    return tuple(cd)
 
 
 class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
@@ -498,13 +428,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         #: they have two threads or more.
         self.twin_thread = None if twin_thread is None else bool(twin_thread)
         self._cores = usable_cores()
-        self._twin_worker: Any = None  # envs.threads.Worker, started on the first threaded step
-        self._twin_worker_finalizer: weakref.finalize | None = None
+        self._twin_thread = twin.TwinThread()  # its worker is started on the first threaded step
         self._twin: TrainSimulator | None = None
         #: the action whose step a vector env has begun and stepped (``step`` then only ends it)
         self._physics_ahead: Any = None
-        self._noise_std_pair = _noise_pair("sensor_noise_std", sensor_noise_std)
-        self._bias_std_pair = _noise_pair("sensor_bias_std", sensor_bias_std)
+        self._noise_std_pair = observation.noise_pair("sensor_noise_std", sensor_noise_std)
+        self._bias_std_pair = observation.noise_pair("sensor_bias_std", sensor_bias_std)
 
         self._sim: TrainSimulator | None = None
         self._sim_key: tuple | None = None
@@ -546,7 +475,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         out["episode_duration"] = duration
         if cfg["action_mode"] not in ACTION_MODES:
             raise ValueError(f"action_mode = {cfg['action_mode']!r}: allowed values are {list(ACTION_MODES)}")
-        out["controlled_dampers"] = _controlled_dampers(cfg["controlled_dampers"])
+        out["controlled_dampers"] = checked_controlled_dampers(cfg["controlled_dampers"])
         seed = cfg["irregularity_seed"]
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0):
             raise ValueError(f"irregularity_seed = {seed!r}: must be None or an integer >= 0")
@@ -604,7 +533,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             try:
                 self._sim = self._new_simulator(scenario, vehicle, self.render_mode is not None)
                 if self.comfort_baseline == "passive_twin":
-                    self._twin = self._new_simulator(scenario, vehicle, False)  # every damper passive (its default)
+                    self._twin = twin.build_twin(self._new_simulator, scenario, vehicle)
             except SimulationDiverged as exc:
                 raise _settling_diverged(cfg, exc) from exc
             self._sim_key = key
@@ -627,7 +556,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._max_steps = max(1, int(math.floor(cfg["episode_duration"] / self.dt + 1e-9)))
         head = sim.layout.cars[0]
         self._end_of_track_m = float(sim.alignment.length_m) - head.length_m / 2 - START_MARGIN_M
-        self._select_dampers(cfg["controlled_dampers"], cfg["action_mode"])
+        dampers = select_dampers(sim, cfg["controlled_dampers"], cfg["action_mode"])
+        self._ctrl_idx, self.action_names = dampers.indices, dampers.names
+        self._force_scale_N, self._max_current_A = dampers.force_scale_N, dampers.max_current_A
         self._build_spaces()
 
     # Hooks for a subclass that builds its simulators on another beam (envs/line.py: a line's route).
@@ -661,83 +592,23 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._stab_l, self._stab_r = np.array(stab_l), np.array(stab_r)
         self._run_l, self._run_r = np.array(run_l), np.array(run_r)
 
-    def _select_dampers(self, controlled: str | tuple[str, ...], mode: str) -> None:
-        sim = self._require_sim()
-        # the bogies' secondary dampers; the passive inter-car dampers are never a slot
-        slots = [int(i) for i in sim.controllable_damper_indices]
-        all_names = sim.damper_names
-        names = [all_names[i] for i in slots]
-        if controlled == "all":
-            idx = slots
-        elif controlled in ("lateral", "vertical"):
-            idx = [i for i in slots if f"_{controlled}_damper" in all_names[i]]
-        else:
-            lookup = {all_names[i]: i for i in slots}
-            unknown = [n for n in controlled if n not in lookup]
-            if unknown and unknown[0] in all_names:
-                raise ValueError(f"controlled_dampers: {unknown[0]!r} is a passive inter-car damper; only the "
-                                 "bogies' secondary dampers can be controlled")
-            if unknown:
-                raise ValueError(f"controlled_dampers: unknown damper {unknown[0]!r}; the {len(names)} dampers are "
-                                 f"named like {names[0]!r}, {names[1]!r}, {names[2]!r} (car0..car"
-                                 f"{sim.scenario.n_cars - 1}, front/rear bogie)")
-            idx = [lookup[n] for n in controlled]
-        self._ctrl_idx = np.array(idx, dtype=np.intp)
-        self.action_names = [all_names[i] for i in idx]
-        all_idx = np.arange(len(all_names))
-        sim.set_damper_mode(all_idx, "passive")
-        if mode != "passive":
-            sim.set_damper_mode(self._ctrl_idx, mode)
-        sim.damper_command[:] = sim.damper_rest_command
-        self._force_scale_N = sim.damper_full_current_force_N(REFERENCE_DAMPER_VELOCITY_MPS)[self._ctrl_idx]
-        self._max_current_A = sim.damper_max_current_A[self._ctrl_idx]
-
     def _build_spaces(self) -> None:
+        """The observation's blocks (``observation.observation_blocks``), the spaces, and the buffers
+        sized by them (a subclass adds its own blocks after these: envs/line.py)."""
         n_cars, n_act = self._require_sim().scenario.n_cars, len(self._ctrl_idx)
-        parts: list[tuple[str, list[str]]] = [
-            ("floor_acceleration", [f"car{c}_{p}_acc_{d}_mps2" for c in range(n_cars) for p in POINTS
-                                    for d in ("vertical", "lateral")]),
-            ("angular_acceleration", [f"car{c}_angacc_{a}_radps2" for c in range(n_cars) for a in ANGULAR]),
-        ]
-        if self.observe_damper_state:
-            parts.append(("damper_velocity", [f"{n}_velocity_mps" for n in self.action_names]))
-            parts.append(("damper_stroke", [f"{n}_stroke_m" for n in self.action_names]))
-        if self.observe_previous_action:
-            parts.append(("previous_action", [f"{n}_previous_action" for n in self.action_names]))
-        if self.observe_speed:
-            parts.append(("speed", ["speed_mps"]))
-        if self.observe_velocity_estimate:
-            parts.append(("floor_velocity_estimate", [f"car{c}_{p}_vel_{d}_mps" for c in range(n_cars) for p in POINTS
-                                                      for d in ("vertical", "lateral")]))
-        if self.observe_angular_velocity:
-            parts.append(("angular_velocity", [f"car{c}_angvel_{a}_radps" for c in range(n_cars) for a in ANGULAR]))
-        if self.observe_stabilizing_imbalance:
-            parts.append(("stabilizing_imbalance", [f"{b}_stabilizing_imbalance" for b in self._bogie_names]))
-        self.observation_structure: dict[str, slice] = {}
-        self.observation_names: list[str] = []
-        for name, labels in parts:
-            start = len(self.observation_names)
-            self.observation_names += labels
-            self.observation_structure[name] = slice(start, len(self.observation_names))
-        self._obs_starts = np.array([self.observation_structure[b].start if b in self.observation_structure else -1
-                                     for b in OBSERVATION_BLOCKS], dtype=np.int64)
-        unplaced = sorted(set(self.observation_structure) - set(OBSERVATION_BLOCKS))
-        if unplaced:
-            raise RuntimeError(f"observation blocks {unplaced} have no place in step_statistics.OBSERVATION_BLOCKS")
+        blocks = observation.observation_blocks(
+            n_cars, self.action_names, self._bogie_names, damper_state=self.observe_damper_state,
+            previous_action=self.observe_previous_action, speed=self.observe_speed,
+            velocity_estimate=self.observe_velocity_estimate, angular_velocity=self.observe_angular_velocity,
+            stabilizing_imbalance=self.observe_stabilizing_imbalance)
+        self.observation_names, self.observation_structure = observation.lay_out(blocks)
+        self._obs_starts = observation.block_starts(self.observation_structure)
         n_obs = len(self.observation_names)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._action = np.zeros(n_act)
-        n_acc = n_cars * (len(POINTS) * 2 + len(ANGULAR))
-        self._n_acc = n_acc
-        n_floor = n_cars * len(POINTS) * 2
-        self._noise_std = np.empty(n_acc)
-        self._noise_std[:n_floor], self._noise_std[n_floor:] = self._noise_std_pair
-        self._bias_std = np.empty(n_acc)
-        self._bias_std[:n_floor], self._bias_std[n_floor:] = self._bias_std_pair
-        self._bias = np.zeros(n_acc)
-        self._noisy = bool(self._noise_std.any())
+        self._sensor_noise = observation.SensorNoise(n_cars, self._noise_std_pair, self._bias_std_pair)
 
     # ------------------------------------------------------------------ gymnasium properties
     @property
@@ -783,16 +654,13 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._ended: str | None = None  # why the episode ended, until the next reset()
         self._pending: _PendingStep | None = None  # between _step_begin and _step_end
         self._end_args = None  # end_of_step's arguments: they name the arrays below
-        self._ms_sum = np.zeros((n_cars, len(POINTS), 2))
-        self._ms_steps = 0
+        self._mean_square_sum = np.zeros((n_cars, len(POINTS), 2))  # the weighted mean squares' sum over the steps
+        self._mean_square_steps = 0
         self._d1_max = np.zeros(n_cars)
         self._d2_max = np.zeros(n_cars)
         self._d1, self._d2 = np.zeros(n_cars), np.zeros(n_cars)  # per car now: the larger bogie's
         self._d1_b, self._d2_b = np.zeros(2 * n_cars), np.zeros(2 * n_cars)  # per bogie now
-        # the passive twin's, as a reference (its tyres have the same rows: the same model)
-        self._twin_d1_b, self._twin_d2_b = np.zeros(2 * n_cars), np.zeros(2 * n_cars)
-        self._twin_d1, self._twin_d2 = np.zeros(n_cars), np.zeros(n_cars)
-        self._twin_d1_max, self._twin_d2_max = np.zeros(n_cars), np.zeros(n_cars)
+        self._twin_safety = twin.TwinSafety(n_cars)  # the passive twin's, as a reference
         self._action[:] = 0.0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -825,12 +693,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             # dampers at their rest command while settling
             sim.reset(seed=self._irregularity_seed, speed_reference=self._settling_speed_reference(sim))
             if self._twin is not None:
-                # the same beam, not synthesised again; the seed gives its tyres the same run-out phases
-                self._twin.reset(seed=self._irregularity_seed, profiles=sim.profiles,
-                                 speed_reference=self._settling_speed_reference(self._twin))
+                twin.reset_twin(self._twin, sim, self._irregularity_seed, self._settling_speed_reference(self._twin))
         except SimulationDiverged as exc:
             raise _settling_diverged(self._config, exc) from exc
-        self._bias = self._bias_std * rng.standard_normal(self._n_acc) if self._bias_std.any() else self._bias * 0.0
+        self._sensor_noise.new_episode(rng)
         self._update_safety()  # D1/D2 now, for the info; the episode's maxima start at its first step
         self._d1_max[:], self._d2_max[:] = 0.0, 0.0
         obs = self._observe()
@@ -899,34 +765,14 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def _step_physics(self, twin_thread: bool | None = None) -> None:
         """Advance the train (and its passive twin) by ``frame_skip`` physics steps; the twin on its own
-        thread meanwhile where ``twin_thread`` (None: ``self.twin_thread``) says so."""
+        thread meanwhile where ``twin_thread`` (None: ``self.twin_thread``) says so (``twin.step_with_twin``)."""
         mode, command, _ = self._pending_step()
-        sim, twin = self._require_sim(), self._twin
-        if twin_thread is None:
-            twin_thread = self.twin_thread
-        if twin_thread is None:
-            twin_thread = self._cores >= 2 and sim.scenario.n_cars >= TWIN_THREAD_MIN_CARS
-        if twin is not None and twin_thread:
-            slot = self._twin_stepper().start(self._step_twin, [0])[0]
-            error = None
-            try:
-                sim.step(self.frame_skip)
-            except SimulationDiverged as exc:
-                error = exc
-            finally:  # the twin is done before anything else touches this env
-                try:
-                    slot.result()
-                except SimulationDiverged as exc:
-                    error = error or exc  # the train's first, as stepping them in turn reports it
-            if error is not None:
-                self._pending = (mode, command, error)
-            return
-        try:
-            sim.step(self.frame_skip)
-            if twin is not None:
-                twin.step(self.frame_skip)
-        except SimulationDiverged as exc:
-            self._pending = (mode, command, exc)
+        sim = self._require_sim()
+        threaded = twin.twin_on_thread(self.twin_thread if twin_thread is None else twin_thread, self._cores,
+                                       sim.scenario.n_cars)
+        error = twin.step_with_twin(sim, self._twin, self.frame_skip, self._twin_thread if threaded else None)
+        if error is not None:
+            self._pending = (mode, command, error)
 
     def _physics_simulators(self) -> list[TrainSimulator]:
         """What ``_step_physics`` steps by ``frame_skip``: the train, then its passive twin if it has one."""
@@ -944,18 +790,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         except SimulationDiverged as exc:
             self._pending = (mode, command, exc)
 
-    def _step_twin(self, _index: int) -> None:
-        assert self._twin is not None
-        self._twin.step(self.frame_skip)
-
-    def _twin_stepper(self) -> Any:
-        """The twin's thread (``envs.threads.Worker``), started once and stopped with the env."""
-        if self._twin_worker is None:
-            worker = Worker("monorail-env-twin")
-            # a collected env's thread ends with it (close() stops it at once)
-            self._twin_worker_finalizer = weakref.finalize(self, worker.stop, False)
-            self._twin_worker = worker
-        return self._twin_worker
+    @property
+    def _twin_worker(self) -> Any:
+        """The passive twin's thread (``envs.threads.Worker``), or None before its first threaded step."""
+        return self._twin_thread.worker
 
     def _step_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Read the sensors, the reward terms and the episode's end."""
@@ -963,35 +801,40 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         mode, command, error = self._pending_step()
         self._pending = None
         steps_left = self._max_steps - self._step_count
-        ms_base = None
+        mean_square_twin = None
         try:
             if error is not None:
                 raise error
             if self._twin is not None:
-                ms_base = self._twin.take_weighted_acceleration_ms()
-            ms = np.empty(self._ms_sum.shape)
+                mean_square_twin = self._twin.take_weighted_acceleration_ms()
+            mean_square = np.empty(self._mean_square_sum.shape)
             head, tail = self._end_args or self._end_of_step_args()
+            # the compiled reads: the observation, the safety statistics and the reward's sums
             finite, worst_bogie, sum_vertical, sum_lateral, power_sum, speed = end_of_step(
-                *head, ms, ms if ms_base is None else ms_base, ms_base is not None, *tail)
+                *head, mean_square, mean_square if mean_square_twin is None else mean_square_twin,
+                mean_square_twin is not None, *tail)
             if self._compile_note_open:
                 self._compile_note_open = False
                 compile_cache.finish_first_compile()
-            if finite and self._add_sensor_noise():
-                finite = all_finite(ms.reshape(-1), self._obs)
+            if finite and self._sensor_noise.add(self._obs, self.np_random):
+                finite = all_finite(mean_square.reshape(-1), self._obs)
             if not finite:
                 raise SimulationDiverged(f"a sensor reading became non-finite at t = {sim.time_s:.4f} s")
             obs = self._obs.copy()
         except SimulationDiverged as exc:
             return self._diverged_step(str(exc), steps_left)
-        d2_twin_worst = self._update_twin_safety() if self._twin is not None else None
-        self._ms_steps += 1
+        d2_twin_worst = None
+        if self._twin is not None:
+            d2_twin_worst = self._twin_safety.update(self._twin, self._run_l, self._run_r, self._stab_l, self._stab_r)
+        self._mean_square_steps += 1
         ends = self._episode_end(worst_bogie)
         terminated = "termination_reason" in ends
         truncated = "truncation_reason" in ends
-        reward, terms = self._get_rew(sum_vertical, sum_lateral, ms.shape[0] * ms.shape[1],
-                                      float(self._d2_b[worst_bogie]), d2_twin_worst, power_sum, len(self._ctrl_idx),
-                                      terminated, steps_left)
-        cost = d2_cost(float(self._d2_b[worst_bogie]), self.d2_threshold)
+        d2_worst = float(self._d2_b[worst_bogie])
+        reward, terms = train_reward(self, sum_vertical, sum_lateral, mean_square.shape[0] * mean_square.shape[1],
+                                     d2_worst, d2_twin_worst, power_sum, len(self._ctrl_idx),
+                                     termination_term(self.termination_penalty, terminated, steps_left))
+        cost = d2_cost(d2_worst, self.d2_threshold)
         if self.info_level == "minimal":
             info = {**terms, **ends, "cost": cost, "time_s": sim.time_s}
             if terminated or truncated:
@@ -1000,10 +843,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             return obs, reward, terminated, truncated, info
         info = {**terms, **ends, "cost": cost, "time_s": sim.time_s, **self._motion(speed), "d1": self._d1.copy(),
                 "d2": self._d2.copy(), "realised_damper_force": sim.damper_force_N[self._ctrl_idx],
-                "damper_power": sim.damper_power_W[self._ctrl_idx], "weighted_acceleration_ms": ms}
-        if ms_base is not None:
-            info["baseline_weighted_acceleration_ms"] = ms_base
-            info["baseline_d2"] = self._twin_d2.copy()
+                "damper_power": sim.damper_power_W[self._ctrl_idx], "weighted_acceleration_ms": mean_square}
+        if mean_square_twin is not None:
+            info["baseline_weighted_acceleration_ms"] = mean_square_twin
+            info["baseline_d2"] = self._twin_safety.d2.copy()
         spec = MODE_BY_NAME[mode]
         if spec.info_key is not None and command is not None:  # None in passive mode, which commands nothing
             info[spec.info_key] = command.copy()
@@ -1015,40 +858,20 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return obs, reward, terminated, truncated, info
 
     def _end_of_step_args(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
-        """``end_of_step``'s arguments before and after (ms, ms_base, has_base): views of the
+        """``end_of_step``'s arguments before and after (the mean squares, the twin's, has_twin): views of the
         simulator's arrays and the episode's, which stay the same objects until the next reset
         (``_reset_episode_state`` and ``_apply_config`` drop them), so a step reads no attributes."""
         sim = self._require_sim()
         d, t = sim.data, sim.tables
         head = (self._obs, self._obs_starts, d.xmat, d.qvel, d.qacc, t.car_i, sim._floor_points, t.floor_point_i,
                 sim.sim_dt_s, GRAVITY_MPS2, sim._lin, sim._ang, sim.weighted_acc_accum)
-        work = np.empty(max(self._ms_sum.shape[0] * self._ms_sum.shape[1], len(self._ctrl_idx), 1))
-        tail = (self._ms_sum, sim.outputs["damp_out"], self._ctrl_idx, self._action, sim.car_body_dofs,
+        n_channels = self._mean_square_sum.shape[0] * self._mean_square_sum.shape[1]
+        work = np.empty(max(n_channels, len(self._ctrl_idx), 1))
+        tail = (self._mean_square_sum, sim.outputs["damp_out"], self._ctrl_idx, self._action, sim.car_body_dofs,
                 sim.outputs["car_out"], sim.tyre_radial_force_N, self._run_l, self._run_r, self._stab_l, self._stab_r,
                 self._d1_b, self._d2_b, self._d1, self._d2, self._d1_max, self._d2_max, work)
         self._end_args = (head, tail)
         return head, tail
-
-    def _get_rew(self, sum_vertical: float, sum_lateral: float, n_channels: int, d2_worst: float,
-                 d2_twin_worst: float | None, power_sum: float, n_dampers: int, terminated: bool,
-                 steps_left: int) -> tuple[float, dict[str, float]]:
-        """The reward and its terms (the class docstring's Rewards section): ``sum_vertical`` and
-        ``sum_lateral`` the sums over the ``n_channels`` floor points of the controlled train's
-        weighted mean squares, less the passive twin's where it has one, ``d2_worst`` the largest
-        bogie D2 now (``d2_twin_worst`` the twin's, or None), ``power_sum`` the ``n_dampers``
-        controlled dampers' power (W)."""
-        terms = {
-            "reward_comfort_vertical": -self.comfort_weight_vertical * (sum_vertical / n_channels)
-            / REFERENCE_WEIGHTED_MS,
-            "reward_comfort_lateral": -self.comfort_weight_lateral * (sum_lateral / n_channels)
-            / REFERENCE_WEIGHTED_MS,
-            "reward_d2": -self.d2_weight * d2_penalty(d2_worst, self.d2_threshold)
-            - (self.d2_excess_weight * float(d2_excess(d2_worst, d2_twin_worst, self.d2_excess_power))
-               if d2_twin_worst is not None else 0.0),
-            "reward_energy": -self.energy_weight * power_sum / (n_dampers * REFERENCE_DAMPER_POWER_W),
-            "reward_termination": -self.termination_penalty * steps_left if terminated else 0.0,
-        }
-        return math.fsum(terms.values()), terms
 
     def _episode_end(self, worst_bogie: int) -> dict[str, str]:
         """``termination_reason`` (a stabilizing tyre lifted off) or ``truncation_reason`` (time limit,
@@ -1066,8 +889,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     def _diverged_step(self, message: str, steps_left: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """A finite zero observation, the termination penalty, and the reason."""
         self._diverged = True
-        terms = dict.fromkeys(REWARD_TERMS, 0.0)
-        terms["reward_termination"] = -self.termination_penalty * steps_left
+        reward, terms = diverged_reward(termination_term(self.termination_penalty, True, steps_left))
         self._obs[:] = 0.0
         n_act = len(self._ctrl_idx)
         sim = self._require_sim()
@@ -1076,7 +898,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 "d1": np.full(sim.scenario.n_cars, math.nan), "d2": np.full(sim.scenario.n_cars, math.nan),
                 "realised_damper_force": np.full(n_act, math.nan), "damper_power": np.full(n_act, math.nan),
                 "episode_summary": self._episode_summary()}
-        return self._obs.copy(), math.fsum(terms.values()), True, False, info
+        return self._obs.copy(), reward, True, False, info
 
     def _update_safety(self) -> int:
         """D1 and D2 of every bogie now (``metrics.overturning_coefficient``'s convention, compiled in
@@ -1085,15 +907,6 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         radial = self._require_sim().tyre_radial_force_N
         return int(bogie_safety(radial, self._run_l, self._run_r, self._stab_l, self._stab_r,
                                 self._d1_b, self._d2_b, self._d1, self._d2, self._d1_max, self._d2_max))
-
-    def _update_twin_safety(self) -> float:
-        """The passive twin's D2 per bogie and per car now (``baseline_d2``); returns its largest."""
-        twin = self._twin
-        assert twin is not None
-        b = bogie_safety(twin.tyre_radial_force_N, self._run_l, self._run_r, self._stab_l, self._stab_r,
-                         self._twin_d1_b, self._twin_d2_b, self._twin_d1, self._twin_d2, self._twin_d1_max,
-                         self._twin_d2_max)
-        return float(self._twin_d2_b[b])
 
     def _motion(self, speed_mps: float | None = None) -> dict[str, float]:
         """The head car's position and the mean car speed (``speed_mps`` where the caller has it)."""
@@ -1104,40 +917,23 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return {"head_position_m": float(sim.car_position_m[0]), "speed_mps": speed_mps}
 
     def _observe(self) -> np.ndarray:
-        """The observation now (reset's; a step's comes from ``end_of_step``, the same blocks)."""
-        sim = self._require_sim()
-        lin, ang = sim.measure_accelerations()
-        obs = self._obs
-        # every block in one compiled call (the names and order: observation_structure)
-        fill_observation(obs, self._obs_starts, lin, ang, sim.damper_velocity_mps, sim.damper_stroke_m,
-                         self._ctrl_idx, self._action, sim.weighted_acc_accum, sim.data.qvel, sim.car_body_dofs,
-                         sim.tyre_radial_force_N, self._stab_l, self._stab_r)
-        if self.observe_speed:  # numpy's mean: its pairwise sum's order of additions
-            obs[self.observation_structure["speed"]] = sim.car_speed_mps.mean()
-        self._add_sensor_noise()
-        return obs.copy()
-
-    def _add_sensor_noise(self) -> bool:
-        """Add the accelerometers' bias and noise to ``self._obs``; whether there was any."""
-        n_acc = self._n_acc
-        if self._noisy:
-            self._obs[:n_acc] += self._bias + self._noise_std * self.np_random.standard_normal(n_acc)
-        elif self._bias_std_pair != (0.0, 0.0):
-            self._obs[:n_acc] += self._bias
-        else:
-            return False
-        return True
+        """The observation now (reset's; a step's comes from ``end_of_step``, the same blocks), with
+        the sensor noise."""
+        observation.observe(self._require_sim(), self._obs, self._obs_starts, self._ctrl_idx, self._action,
+                            self._stab_l, self._stab_r, self.observation_structure.get("speed"))
+        self._sensor_noise.add(self._obs, self.np_random)
+        return self._obs.copy()
 
     def _episode_summary(self) -> dict[str, list[float]]:
         """Per car, head first: filter-form Sperling (worst floor point), D1 and D2 maxima."""
         n_cars = self._require_sim().scenario.n_cars
-        if self._ms_steps:
-            ms = self._ms_sum / self._ms_steps
-            w = np.array([[[sperling_from_weighted_rms(math.sqrt(ms[c, p, d])) for d in range(2)]
+        if self._mean_square_steps:
+            mean_square = self._mean_square_sum / self._mean_square_steps
+            w = np.array([[[sperling_from_weighted_rms(math.sqrt(mean_square[c, p, d])) for d in range(2)]
                            for p in range(len(POINTS))] for c in range(n_cars)])
         else:
             w = np.full((n_cars, len(POINTS), 2), math.nan)
-        steps = self._ms_steps > 0
+        steps = self._mean_square_steps > 0
         return {
             "sperling_vertical": w[:, :, 0].max(axis=1).tolist(),
             "sperling_lateral": w[:, :, 1].max(axis=1).tolist(),
@@ -1168,11 +964,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._sim = None
         self._twin = None
         self._sim_key = None
-        if self._twin_worker is not None:
-            self._twin_worker.stop()
-            if self._twin_worker_finalizer is not None:
-                self._twin_worker_finalizer.detach()
-            self._twin_worker = self._twin_worker_finalizer = None
+        self._twin_thread.stop()
 
 
 MonorailTrainEnv.__doc__ = (MonorailTrainEnv.__doc__ or "").replace(

@@ -11,8 +11,9 @@ its own dampers. ``MonorailPerCarEnv`` exposes exactly that on top of ``Monorail
 * an agent's action: its own car's controlled dampers, in the base env's order;
 * an agent's reward: the base reward's terms restricted to its car (its floor points' comfort
   terms, the D2 penalty of its bogies, its dampers' energy) plus the shared termination penalty.
-  The mean of the agents' comfort and energy terms is the base env's term exactly (the base env
-  averages over cars); the D2 term is the worst bogie of the car instead of the train.
+  The one formula is ``reward.reward_terms``: the mean of the agents' comfort and energy terms is
+  the base env's term (the base env averages over cars; equal to rounding); the D2 term is the
+  worst bogie of the car instead of the train.
 
 ``MonorailPerCarEnv`` passes PettingZoo's ``parallel_api_test`` and runs through SuperSuit's
 ``pettingzoo_env_to_vec_env_v1``. Its ``reset(options=...)`` forwards the base env's reset options
@@ -42,7 +43,8 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
-from .monorail_train import REFERENCE_DAMPER_POWER_W, REFERENCE_WEIGHTED_MS, MonorailTrainEnv, d2_excess, d2_penalty
+from .monorail_train import MonorailTrainEnv
+from .reward import REWARD_TERMS, RewardWeights, car_reward_terms
 from .settings import RESET_OPTIONS
 from .vector import TrainStepper
 
@@ -130,39 +132,16 @@ class CarSlices:
         return out
 
 
-def _point_mean(ms: np.ndarray, power: float) -> np.ndarray:
-    """Power mean over a car's floor points (axis 1): the mean at 1, towards the worst point above."""
-    return (np.mean(ms**power, axis=1)) ** (1.0 / power)
-
-
-def car_rewards(env: MonorailTrainEnv, info: dict[str, Any], point_power: float = 1.0) -> np.ndarray:
-    """Per car: comfort (vertical + lateral), its bogies' D2 penalty, its dampers' energy and the
-    shared termination term, computed from the base step's ``info`` as the base reward is.
-
-    ``point_power`` > 1 weighs a car's floor points by a power mean of their weighted mean squares
-    instead of their mean (the controlled train's minus the twin's): the Sperling index of a car is
-    its worst point's, and the mean lets a policy trade the worst point for the others."""
-    ms = info["weighted_acceleration_ms"]
-    base = info.get("baseline_weighted_acceleration_ms")
-    if point_power == 1.0:
-        if base is not None:
-            ms = ms - base
-        vertical, lateral = ms[:, :, 0].mean(axis=1), ms[:, :, 1].mean(axis=1)
-    else:
-        vertical, lateral = _point_mean(ms[:, :, 0], point_power), _point_mean(ms[:, :, 1], point_power)
-        if base is not None:
-            vertical = vertical - _point_mean(base[:, :, 0], point_power)
-            lateral = lateral - _point_mean(base[:, :, 1], point_power)
-    n_cars = ms.shape[0]
-    comfort = -(env.comfort_weight_vertical * vertical + env.comfort_weight_lateral * lateral) / REFERENCE_WEIGHTED_MS
-    d2 = np.asarray(info["d2"], dtype=float)
-    pen = np.array([-env.d2_weight * d2_penalty(float(x), env.d2_threshold) for x in d2])
-    if env.d2_excess_weight > 0.0:  # each car's D2 above its passive twin's (the env's reward_d2, per car)
-        pen -= env.d2_excess_weight * d2_excess(d2, np.asarray(info["baseline_d2"], dtype=float), env.d2_excess_power)
-    power = np.asarray(info["damper_power"], dtype=float)  # the controlled dampers, car by car
-    per_car = len(power) // n_cars
-    energy = -env.energy_weight * power.reshape(n_cars, per_car).sum(axis=1) / (per_car * REFERENCE_DAMPER_POWER_W)
-    return comfort + pen + energy + info["reward_termination"]
+def car_rewards(env: RewardWeights, info: Mapping[str, Any], point_power: float = 1.0) -> np.ndarray:
+    """Per car: the sum of its reward terms (``reward.car_reward_terms``: comfort, its bogies' D2
+    penalty, its dampers' energy and the shared termination term) from the base step's ``info``,
+    by the formula of the base reward. ``point_power`` > 1 weighs a car's floor points towards its
+    worst one (``car_reward_terms``)."""
+    terms = car_reward_terms(env, info, point_power)
+    total = terms[REWARD_TERMS[0]]
+    for name in REWARD_TERMS[1:]:
+        total = total + terms[name]
+    return np.asarray(total, dtype=float)
 
 
 def checked_point_power(comfort_point_power: float) -> float:

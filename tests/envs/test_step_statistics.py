@@ -229,7 +229,7 @@ def test_a_steps_compiled_reads_are_the_numpy_expressions_bit_for_bit(env_id):
     for options in (None, {"n_cars": 2}):
         env.reset(seed=5, options=options)
         sim = env._sim
-        ms_total = np.zeros_like(env._ms_sum)
+        ms_total = np.zeros_like(env._mean_square_sum)
         for _ in range(6):
             obs, reward, _, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
             np.testing.assert_array_equal(obs, _numpy_observation(env))
@@ -246,7 +246,7 @@ def test_a_steps_compiled_reads_are_the_numpy_expressions_bit_for_bit(env_id):
             speed = sim.car_speed_mps
             assert info["speed_mps"] == float(speed.sum()) / len(speed)
             ms_total += ms
-            np.testing.assert_array_equal(env._ms_sum, ms_total)
+            np.testing.assert_array_equal(env._mean_square_sum, ms_total)
             radial = sim.tyre_radial_force_N
             d2_b = overturning_coefficient(radial[env._stab_l], radial[env._stab_r])
             np.testing.assert_allclose(env._d2_b, d2_b, rtol=1e-15)
