@@ -4,6 +4,11 @@ One class serves every registered id (see ``monorail_env.envs.ENV_SPECS``); the 
 their constructor kwargs. The physics is ``TrainSimulator``: the force kernel runs inside
 ``mj_step``, so one env step is ``ctrl_dt / sim_dt`` physics steps in compiled code plus a few
 small numpy operations for the observation, the reward and ``info``.
+
+The class holds the Gymnasium API, the settings and the step's phases; each job has a module of
+its own: the reward's terms ``envs/reward.py``, the observation's blocks and sensor noise
+``envs/observation.py``, the controlled dampers ``envs/dampers.py``, the passive twin
+``envs/twin.py``, and the step's compiled reads ``envs/step_statistics.py``.
 """
 
 from __future__ import annotations
@@ -176,23 +181,24 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ## Rewards
     ``reward = reward_comfort_vertical + reward_comfort_lateral + reward_d2 + reward_energy +
     reward_termination`` (every term is in ``info``; the reward is their correctly rounded sum,
-    ``math.fsum``):
+    ``math.fsum``; ``envs/reward.py`` declares the terms, for the train and per car):
 
-    * ``reward_comfort_<dir> = -comfort_weight_<dir> * mean(ms_<dir>) / ms_ref``: ``ms`` is the mean
-      square, over the step, of the Sperling B(f)-weighted floor accelerations at every car's three
-      floor points, filtered at the physics rate (the filter form of the Sperling index);
-      ``ms_ref`` = 0.0225 m^2/s^4 is the mean square at W = 2.5. Over an episode the comfort return
-      is ``-w * n_steps * mean_channels (W_c / 2.5)^6.67`` with W_c the episode's filter-form
-      Sperling index of each channel, so it ranks runs exactly as the Sperling index does for one
-      channel, and as the 6.67-power mean of the channels' indices (dominated by the worst) for many.
-    * ``comfort_baseline="passive_twin"`` (the v1 default): ``ms`` above is replaced by ``ms -
-      ms_twin``, the same quantity of a passive twin: the same train with passive dampers on the
-      same beam realisation, stepped alongside (its cost: a second simulation). The twin's term does
-      not depend on the actions, so the optimum is unchanged, but most of the beam-to-beam and
-      step-to-step variance of the comfort reward cancels (measured on class B: per-episode return
-      std 492 absolute against the 1354 return that separates passive from the modal skyhook;
-      docs/learning.md). A return above 0 means better than passive.
-      ``info["baseline_weighted_acceleration_ms"]`` holds the twin's ``ms``.
+    * ``reward_comfort_<dir> = -comfort_weight_<dir> * mean(mean_square_<dir>) / mean_square_ref``:
+      ``mean_square`` is the mean square, over the step, of the Sperling B(f)-weighted floor
+      accelerations at every car's three floor points, filtered at the physics rate (the filter form
+      of the Sperling index); ``mean_square_ref`` = 0.0225 m^2/s^4 is the mean square at W = 2.5.
+      Over an episode the comfort return is ``-w * n_steps * mean_channels (W_c / 2.5)^6.67`` with
+      W_c the episode's filter-form Sperling index of each channel, so it ranks runs exactly as the
+      Sperling index does for one channel, and as the 6.67-power mean of the channels' indices
+      (dominated by the worst) for many.
+    * ``comfort_baseline="passive_twin"`` (the v1 default): ``mean_square`` above is replaced by
+      ``mean_square - mean_square_twin``, the same quantity of a passive twin: the same train with
+      passive dampers on the same beam realisation, stepped alongside (its cost: a second
+      simulation). The twin's term does not depend on the actions, so the optimum is unchanged, but
+      most of the beam-to-beam and step-to-step variance of the comfort reward cancels (measured on
+      class B: per-episode return std 492 absolute against the 1354 return that separates passive
+      from the modal skyhook; docs/learning.md). A return above 0 means better than passive.
+      ``info["baseline_weighted_acceleration_ms"]`` holds the twin's ``mean_square``.
     * ``reward_d2 = -d2_weight * ((D2 - d2_threshold) / (0.8 - d2_threshold))^2`` for the worst
       bogie's current D2 above ``d2_threshold`` (0.6), else 0: 1 unit at the 0.8 limit, 4 at lift-off.
     * with ``d2_excess_weight`` (default 0; needs the passive twin): ``reward_d2`` also holds
@@ -858,9 +864,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return obs, reward, terminated, truncated, info
 
     def _end_of_step_args(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
-        """``end_of_step``'s arguments before and after (the mean squares, the twin's, has_twin): views of the
-        simulator's arrays and the episode's, which stay the same objects until the next reset
-        (``_reset_episode_state`` and ``_apply_config`` drop them), so a step reads no attributes."""
+        """``end_of_step``'s arguments before and after (the mean squares, the twin's, whether it has
+        one): views of the simulator's arrays and the episode's, which stay the same objects until the
+        next reset (``_reset_episode_state`` and ``_apply_config`` drop them), so a step reads no
+        attributes."""
         sim = self._require_sim()
         d, t = sim.data, sim.tables
         head = (self._obs, self._obs_starts, d.xmat, d.qvel, d.qacc, t.car_i, sim._floor_points, t.floor_point_i,

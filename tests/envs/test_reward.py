@@ -77,7 +77,8 @@ def test_the_formula_on_arrays_of_cars_is_the_formula_on_each_car_bit_for_bit():
         cars = reward_terms(w, v, lat, d2, twin, p, 6, -3.0)
         for c in range(4):
             one = reward_terms(w, float(v[c]), float(lat[c]), float(d2[c]), float(twin[c]), float(p[c]), 6, -3.0)
-            assert [float(np.broadcast_to(cars[k], 4)[c]) for k in REWARD_TERMS] == [float(one[k]) for k in REWARD_TERMS]
+            each = [float(np.broadcast_to(cars[k], 4)[c]) for k in REWARD_TERMS]
+            assert each == [float(one[k]) for k in REWARD_TERMS]
 
 
 def test_train_reward_is_the_terms_of_the_means_and_their_correctly_rounded_sum():
