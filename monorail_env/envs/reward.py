@@ -149,7 +149,8 @@ def point_mean(mean_square: np.ndarray, power: float) -> np.ndarray:
 def car_reward_terms(weights: RewardWeights, info: Mapping[str, Any], point_power: float = 1.0) -> dict[str, Any]:
     """Each car's reward terms (arrays, head car first) from a step's full ``info``: its floor
     points' comfort, its bogies' D2 penalty (and excess over its passive twin's where
-    ``d2_excess_weight`` > 0), its dampers' energy, and the shared ``reward_termination``.
+    ``d2_excess_weight`` > 0), its dampers' energy, and the shared ``reward_termination`` (the
+    train's float, the same for every car).
 
     ``point_power`` > 1 weighs a car's floor points by a power mean of their weighted mean squares
     instead of their mean (the controlled train's less the twin's): the Sperling index of a car is
@@ -159,7 +160,7 @@ def car_reward_terms(weights: RewardWeights, info: Mapping[str, Any], point_powe
     d2 = np.asarray(info["d2"], dtype=float)
     if "weighted_acceleration_ms" not in info:  # a diverged step: nothing was measured
         zeros = np.zeros(d2.shape[0])
-        return {**dict.fromkeys(REWARD_TERMS[:-1], zeros), "reward_termination": zeros + termination}
+        return {**dict.fromkeys(REWARD_TERMS[:-1], zeros), "reward_termination": termination}
     mean_square = info["weighted_acceleration_ms"]
     twin = info.get("baseline_weighted_acceleration_ms")
     if point_power == 1.0:
