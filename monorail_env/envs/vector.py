@@ -68,10 +68,10 @@ def phased_env(env: Any) -> Any:
     return inner
 
 
-def _phased_kind(env: Any, base: type) -> bool:
+def _phased_kind(env: Any, base: Any) -> bool:
     """``MonorailTrainEnv`` or a subclass that keeps its ``step`` and physics phase (``MonorailLineEnv``
     adds to ``_step_begin`` and ``_step_end`` only), so that stepping it in phases is its own ``step``."""
-    kind = type(env)
+    kind: Any = type(env)
     return isinstance(env, base) and kind.step is base.step and kind._step_physics is base._step_physics \
         and kind._physics_stepped is base._physics_stepped
 

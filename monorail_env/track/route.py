@@ -228,7 +228,7 @@ class Route:
         the left side; it banks into the curve), linear within each segment."""
         return self._roll_at(*self._locate(s_m))
 
-    def preview(self, s_m: Sequence[float]) -> tuple[list[float], list[float]]:
+    def preview(self, s_m: Sequence[float] | np.ndarray) -> tuple[list[float], list[float]]:
         """``curvature_1pm(s)`` and ``roll_rad(s)`` (the same values, the same arithmetic) for a few
         positions, in Python floats: a line env's route preview reads both at every control step,
         where numpy's per-call overhead on four values is most of the time."""
