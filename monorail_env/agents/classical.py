@@ -30,6 +30,15 @@ from . import laws
 
 #: Env kwargs a classical policy needs (merged into whatever else the scenario sets).
 REQUIRED_ENV_KWARGS = {"action_mode": "force", "observe_damper_state": True, "observe_velocity_estimate": True}
+
+
+def required_env_kwargs(law: str) -> dict[str, Any]:
+    """The env kwargs ``law`` needs: REQUIRED_ENV_KWARGS, with ``action_mode="active"`` for the laws
+    of ``laws.ACTIVE_LAWS`` (whose forces only a force actuator can give; issue 29 §2)."""
+    kwargs = dict(REQUIRED_ENV_KWARGS)
+    if law in laws.ACTIVE_LAWS:
+        kwargs["action_mode"] = "active"
+    return kwargs
 #: Time constant of the roll-rate leaky integrator (s), as the floor-velocity estimate's.
 ROLL_RATE_TAU_S = 2.0
 POINT_OF_BOGIE = {"front": 0, "rear": 2}  # floor point index above each bogie
@@ -181,9 +190,10 @@ class ClassicalPolicy:
         if self.velocities not in ("estimated", "true"):
             raise ValueError(f"velocities = {self.velocities!r}: allowed values are 'estimated', 'true'")
         env = self.env.unwrapped
-        for key, value in REQUIRED_ENV_KWARGS.items():
+        for key, value in required_env_kwargs(self.law).items():
             if env.config.get(key, getattr(env, key, None)) != value:
-                raise ValueError(f"the env needs {key}={value!r} for a classical policy (see REQUIRED_ENV_KWARGS)")
+                raise ValueError(f"the env needs {key}={value!r} for the classical policy {self.law!r} (see "
+                                 "required_env_kwargs)")
         self.gains = self.gains or load_gains()[self.law]
         for group, keys in REQUIRED_GAINS[self.law].items():
             missing = [k for k in keys if k not in self.gains.get(group, {})]
@@ -247,6 +257,11 @@ class ClassicalPolicy:
         self._side_y = np.array(side_y)
         self._ctrl_rows = np.array([sim.damper_names.index(n) for n in names])
         self._scale = np.asarray(env.force_scale_N, dtype=float)
+        # active mode's action is an offset on the passive damper's force (issue 29 §2): its law per slot
+        from ..physics.kernel import DF_BLOW, DF_C, DF_POST
+
+        self._active = env.config["action_mode"] == "active"
+        self._passive_law = sim.tables.damp_f[self._ctrl_rows][:, [DF_C, DF_BLOW, DF_POST]]
 
     @property
     def _gains(self) -> dict[str, dict[str, float]]:
@@ -399,5 +414,19 @@ class ClassicalPolicy:
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """Normalised force commands for ``obs``. Call it once per env step: it advances the
         roll-rate integrator (``reset`` at each episode start)."""
-        force = self.desired_force(np.asarray(obs, dtype=float))
+        obs = np.asarray(obs, dtype=float)
+        force = self.desired_force(obs)
+        if self._active:  # the actuator gives what the passive damper beside it does not
+            v_rel = obs[self.env.unwrapped.observation_structure["damper_velocity"]]
+            force = force - passive_damper_force_N(v_rel, *self._passive_law.T)
         return np.clip(force / self._scale, -1.0, 1.0).astype(np.float32), None
+
+
+def passive_damper_force_N(v_rel_mps: np.ndarray, c_Nspm: np.ndarray, blowoff_N: np.ndarray,
+                           post_ratio: np.ndarray) -> np.ndarray:
+    """The hydraulic damper's force on the car body (N) at extension rate v (m/s), vectorised: the
+    kernel's ``passive_damper_force`` (linear up to the blow-off force, then the post-blow-off slope)."""
+    v = np.asarray(v_rel_mps, dtype=float)
+    f = c_Nspm * np.abs(v)
+    f = np.where(f > blowoff_N, blowoff_N + post_ratio * (f - blowoff_N), f)
+    return np.where(v > 0, -f, f)

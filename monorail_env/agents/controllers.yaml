@@ -13,6 +13,11 @@ skyhook:          # continuous, clipped; tuned on MonorailTrain-v0, 80 km/h, cla
                   # roll, which the lateral floor accelerations feel; started at 6.0e4 / 2.5e4
   lateral: {c_sky: 4.0e4, c_min: 2.0e3}
   vertical: {c_sky: 7.0e4, c_min: 1.5e3}
+skyhook_active:   # the ideal skyhook with a relative damper, for the force actuators of action_mode "active"
+                  # (issue 29 §2): the semi-active skyhook's gains (c_sky, and its c_min as c_rel), not
+                  # tuned, so that the two differ only in the dissipativity clip (docs/active.md)
+  lateral: {c_sky: 4.0e4, c_rel: 2.0e3}
+  vertical: {c_sky: 7.0e4, c_rel: 1.5e3}
 groundhook:
   lateral: {c_gnd: 3.0e4, c_min: 2.0e3}
   vertical: {c_gnd: 1.0e4, c_min: 1.5e3}

@@ -273,7 +273,8 @@ def _policy_record(controller: str) -> tuple[Path, dict[str, Any], dict[str, Any
 def _unknown_controller(controller: str) -> ValueError:
     from . import fixed
 
-    return ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, one of {list(laws.LAWS)} "
+    return ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, {fixed.ACTIVE_ORACLE}, "
+                      f"one of {list(laws.LAWS)} "
                       "(optionally with @true), ppo:<folder>, sac:<folder>, ppo:default or sac:default")
 
 
@@ -285,7 +286,7 @@ def run_env_id(controller: str, scenario: Scenario) -> tuple[str | None, str]:
 
     _check_env_id(scenario.env_id)
     if fixed.is_fixed(controller):
-        if controller == fixed.ORACLE:
+        if controller in fixed.ORACLES:
             from ..config.loader import read_config
 
             if is_line(scenario.env_id):

@@ -2,7 +2,9 @@
 
 ``passive`` (the hydraulic dampers), ``mr_off`` (MR dampers at zero current), a law of
 ``laws.LAWS`` (``@true`` for the simulator's exact velocities) and ``lqr_oracle`` (the full-state
-clipped-optimal LQR of ``oracle.py``: reads the exact state, an upper reference). One place says
+clipped-optimal LQR of ``oracle.py``: reads the exact state, an upper reference), and for the force
+actuators of ``action_mode="active"`` (issue 29 §2) ``lqr_oracle_active`` (the same LQR without the
+dissipativity clip) and the active law ``skyhook_active``. One place says
 which env kwargs each needs and builds its policy, so ``monorail evaluate`` and the learning-curve
 references cannot disagree.
 """
@@ -14,16 +16,20 @@ from typing import Any
 from . import laws
 
 ORACLE = "lqr_oracle"
+#: The active oracle (issue 29 §2): the same design on the force actuators, unclipped.
+ACTIVE_ORACLE = "lqr_oracle_active"
+ORACLES = (ORACLE, ACTIVE_ORACLE)
 
 
 def is_fixed(controller: str) -> bool:
     """Whether ``controller`` names a non-learned controller."""
-    return controller in ("passive", "mr_off", ORACLE) or controller.split("@")[0] in laws.LAWS
+    return controller in ("passive", "mr_off", *ORACLES) or controller.split("@")[0] in laws.LAWS
 
 
 def env_kwargs_for(controller: str) -> dict[str, Any]:
     """The env kwargs ``controller`` needs (merged over the scenario's)."""
-    from .classical import REQUIRED_ENV_KWARGS
+    from .classical import required_env_kwargs
+    from .oracle import ACTIVE_ENV_KWARGS
     from .oracle import REQUIRED_ENV_KWARGS as ORACLE_KWARGS
 
     if controller == "passive":
@@ -32,10 +38,12 @@ def env_kwargs_for(controller: str) -> dict[str, Any]:
         return {"action_mode": "force", "observe_damper_state": True}
     if controller == ORACLE:
         return {**ORACLE_KWARGS, "observe_damper_state": True}
+    if controller == ACTIVE_ORACLE:
+        return {**ACTIVE_ENV_KWARGS, "observe_damper_state": True}
     if controller.split("@")[0] in laws.LAWS:
-        return dict(REQUIRED_ENV_KWARGS)
-    raise ValueError(f"controller {controller!r}: use passive, mr_off, {ORACLE} or one of {list(laws.LAWS)} "
-                     "(optionally with @true)")
+        return required_env_kwargs(controller.split("@")[0])
+    raise ValueError(f"controller {controller!r}: use passive, mr_off, {ORACLE}, {ACTIVE_ORACLE} or one of "
+                     f"{list(laws.LAWS)} (optionally with @true)")
 
 
 #: Oracle designs already made in this process, by what they depend on (design_lqr takes ~2 s).
@@ -47,12 +55,12 @@ def make_policy(controller: str, env: Any, gains: dict[str, dict[str, float]] | 
     MR off (whose action is zero). ``gains`` overrides a law's gains file (the tuner's candidates)."""
     if controller in ("passive", "mr_off"):
         return None
-    if controller == ORACLE:
+    if controller in ORACLES:
         from .oracle import LQROracle, design_lqr
 
         u = env.unwrapped
         sc = u.simulator.scenario
-        key = (sc, str(u.simulator.vehicle), tuple(u.action_names), int(u.frame_skip))
+        key = (sc, str(u.simulator.vehicle), tuple(u.action_names), int(u.frame_skip), u.config["action_mode"])
         if key not in _DESIGNS:
             _DESIGNS[key] = design_lqr(env)
         return LQROracle(env, design=_DESIGNS[key])

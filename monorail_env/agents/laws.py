@@ -92,6 +92,15 @@ def modal_skyhook(f_sky: ArrayLike, v_rel: ArrayLike, c_min: float, c_passive: f
     return np.where(f * vr < 0.0, f, -c_min * vr)
 
 
+def skyhook_active(v_body: ArrayLike, v_rel: ArrayLike, c_sky: float, c_rel: float) -> Array:
+    """Karnopp, Crosby & Harwood (1974), the ideal (fully active) skyhook with a relative damper:
+    ``-c_sky * v_body - c_rel * v_rel`` at every instant, pushing where it must. The semi-active
+    ``skyhook_continuous`` is this law clipped to the dissipative half-plane (with c_min for c_rel);
+    only a force actuator (``action_mode="active"``) can realise it, within its force limit."""
+    vb, vr = np.asarray(v_body, float), np.asarray(v_rel, float)
+    return -c_sky * vb - c_rel * vr
+
+
 @dataclass(frozen=True)
 class Signals:
     """What a law reads for a group of dampers (arrays of one shape): the body's and the bogie's
@@ -131,6 +140,7 @@ REGISTRY: dict[str, Law] = {
     "skyhook_on_off": Law(_both("c_min", "c_max"),
                           lambda s, g: skyhook_on_off(s.v_body, s.v_rel, g["c_min"], g["c_max"])),
     "skyhook": Law(_both("c_sky", "c_min"), lambda s, g: skyhook_continuous(s.v_body, s.v_rel, g["c_sky"], g["c_min"])),
+    "skyhook_active": Law(_both("c_sky", "c_rel"), lambda s, g: skyhook_active(s.v_body, s.v_rel, g["c_sky"], g["c_rel"])),
     "groundhook": Law(_both("c_gnd", "c_min"), lambda s, g: groundhook(s.v_wheel, s.v_rel, g["c_gnd"], g["c_min"])),
     "hybrid": Law(_both("gain", "alpha", "c_min"),
                   lambda s, g: hybrid(s.v_body, s.v_wheel, s.v_rel, g["gain"], g["alpha"], g["c_min"])),
@@ -143,3 +153,6 @@ REGISTRY: dict[str, Law] = {
                          lambda s, g: modal_skyhook(_modal_share(s), s.v_rel, g["c_min"], g.get("c_passive", 0.0))),
 }
 LAWS = tuple(REGISTRY)
+#: The laws that ask for forces a semi-active damper cannot give: they drive the force actuators of
+#: ``action_mode="active"`` (issue 29 §2) instead of the MR dampers.
+ACTIVE_LAWS: tuple[str, ...] = ("skyhook_active",)

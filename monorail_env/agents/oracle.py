@@ -24,6 +24,12 @@ feasible dissipative range of each MR damper at every physics step: the clipped-
 (Dyke et al., 1996) with a continuous current. It reads the simulator's exact state, so it is an
 **oracle**: an upper reference, not a deployable controller. The MR coil's lag and the beam input
 are not in the design (an LQR, not an LQG with a shaped disturbance). Straight beams only.
+
+The **active oracle** (issue 29 §2; ``lqr_oracle_active`` in ``agents/fixed.py``) is the same design
+for an env in ``action_mode="active"``: the plant is linearised with every damper passive (a force
+actuator at zero force beside its hydraulic damper), the input scaled by the actuators' force limits,
+and the kernel realises ``-K dx`` within the force limit, the actuator's bandwidth and stroke, without
+the dissipativity clip; the actuator's lag, like the MR coil's, is not in the design.
 """
 
 from __future__ import annotations
@@ -40,6 +46,10 @@ from ..physics.simulator import TrainSimulator
 
 #: Env kwargs the oracle needs: its action is the offset on the passive damper's force.
 REQUIRED_ENV_KWARGS = {"action_mode": "passive_offset"}
+#: Env kwargs the active oracle needs (issue 29 §2): the offset is a force actuator's.
+ACTIVE_ENV_KWARGS = {"action_mode": "active"}
+#: The action modes a design is made for, each with the damper mode its plant is linearised in.
+DESIGN_DAMPER_MODES = {"passive_offset": "passive_offset", "active": "passive"}
 #: Default cost weights: lateral as the v1 reward (comfort_weight_lateral = 4), vertical 1; the
 #: action weight was chosen on tuning seeds (see docs/learning.md, "The oracle").
 DEFAULT_WEIGHTS = {"lateral_weight": 4.0, "vertical_weight": 1.0, "control_weight": 3e-4}
@@ -114,12 +124,16 @@ def _design_simulator(env: Any) -> tuple[TrainSimulator, np.ndarray]:
     if src.scenario.track.layout != "straight":
         raise ValueError(f"track layout = {src.scenario.track.layout!r}: the LQR oracle is designed about "
                          "straight running; use a straight track")
-    if u.config["action_mode"] != REQUIRED_ENV_KWARGS["action_mode"]:
-        raise ValueError(f"action_mode = {u.config['action_mode']!r}: the LQR oracle needs 'passive_offset'")
+    mode = u.config["action_mode"]
+    if mode not in DESIGN_DAMPER_MODES:
+        raise ValueError(f"action_mode = {mode!r}: the LQR oracle needs 'passive_offset' (semi-active, clipped) "
+                         "or 'active' (the force actuators)")
     sim = TrainSimulator(src.scenario, src.vehicle, ride_sensors=False)
     ctrl = np.array([src.damper_names.index(n) for n in u.action_names], dtype=int)
     sim.set_damper_mode(np.arange(len(sim.damper_names)), "passive")
-    sim.set_damper_mode(ctrl, "passive_offset")
+    # the semi-active plant: the MR damper at zero offset; the active one: the passive damper beside
+    # an actuator at zero force (in the replacing layout the actuator emulates it, its lag aside)
+    sim.set_damper_mode(ctrl, DESIGN_DAMPER_MODES[mode])
     sim.reset(profiles=np.zeros_like(sim.profiles))
     return sim, ctrl
 
@@ -142,7 +156,8 @@ def _weighting_state_space(direction: str, fs_hz: float) -> tuple[np.ndarray, ..
 def design_lqr(env: Any, lateral_weight: float = DEFAULT_WEIGHTS["lateral_weight"],
                vertical_weight: float = DEFAULT_WEIGHTS["vertical_weight"],
                control_weight: float = DEFAULT_WEIGHTS["control_weight"], cost: str = "sperling") -> LQRDesign:
-    """The clipped-optimal oracle's LQR gain for ``env`` (an env in ``passive_offset`` mode)."""
+    """The clipped-optimal oracle's LQR gain for ``env`` (an env in ``passive_offset`` mode), or the
+    active oracle's (an env in ``active`` mode)."""
     for name, value in (("lateral_weight", lateral_weight), ("vertical_weight", vertical_weight)):
         if not (np.isfinite(value) and value >= 0):
             raise ValueError(f"{name} = {value!r}: must be a finite number >= 0")

@@ -6,6 +6,7 @@ these classes only fix the names, the types and the physically allowed ranges.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -306,6 +307,33 @@ class MRDampersConfig:
 
 
 @dataclass(frozen=True)
+class ActuatorConfig:
+    """The force actuator of the fully active mode (``action_mode="active"``, issue 29 §2) in one damper
+    slot: a force limit, a stroke limit (from the static length), a first-order bandwidth, one
+    efficiency for motoring and for regeneration, and whether it sits in parallel with the passive
+    hydraulic damper (True) or replaces it (False: it then carries the damper's force too)."""
+
+    force_limit_N: float = field(1.0e4, meta=positive())
+    stroke_limit_m: float = field(0.03, meta=positive())
+    bandwidth_Hz: float = field(10.0, meta=positive())
+    efficiency: float = field(0.8, meta=bounded(0.0, 1.0, lo_open=True))
+    parallel_to_passive_damper: bool = True
+
+    @property
+    def lag_time_constant_s(self) -> float:
+        """The first-order lag's time constant, 1 / (2 pi bandwidth) (s)."""
+        return 1.0 / (2.0 * math.pi * self.bandwidth_Hz)
+
+
+@dataclass(frozen=True)
+class ActuatorsConfig:
+    """The actuators of the lateral and the vertical damper slots (defaults: the shipped vehicle's)."""
+
+    lateral: ActuatorConfig = ActuatorConfig()
+    vertical: ActuatorConfig = ActuatorConfig(force_limit_N=8.0e3, stroke_limit_m=0.04)
+
+
+@dataclass(frozen=True)
 class TractionConfig:
     speed_gain_Nspm: float = field(meta=non_negative())
     integral_gain_Npm: float = field(meta=non_negative())
@@ -327,6 +355,8 @@ class VehicleConfig:
     inter_car_damper: InterCarDamperConfig = InterCarDamperConfig()
     #: Perfectly round tyres unless the vehicle file sets run-out (an option of issue 14; docs/fidelity.md §6).
     tyre_nonuniformity: TyreNonuniformityConfig = TyreNonuniformityConfig()
+    #: The force actuators of ``action_mode="active"`` (issue 29 §2; unused by the other modes).
+    actuator: ActuatorsConfig = ActuatorsConfig()
 
 
 @dataclass(frozen=True)

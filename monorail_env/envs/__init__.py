@@ -46,6 +46,18 @@ ENV_SPECS.update({
     "MonorailTrain-fast-v1": {**V1_KWARGS, "track_class": "B", **ENV_SPECS["MonorailTrain-fast-v0"]},
 })
 
+#: The fully active ids (issue 29 §2, docs/active.md): the v1 scenarios with a force actuator beside each
+#: controlled damper (``action_mode="active"``; action 0 is the passive damper, as in v1) and the
+#: actuators' net electrical power in the reward at ACTUATOR_POWER_WEIGHT (``actuator_power_weight``).
+#: Their own names rather than a v2 of the semi-active ids: the action means another machine, and the
+#: semi-active ids stay the project's main task. Straight (class B) and the R100 curve, as the v1 pair.
+ACTUATOR_POWER_WEIGHT = 0.1
+ACTIVE_KWARGS: dict[str, Any] = {**V1_KWARGS, "action_mode": "active", "actuator_power_weight": ACTUATOR_POWER_WEIGHT}
+ENV_SPECS.update({
+    "MonorailTrainActive-v1": {**ACTIVE_KWARGS, "track_class": "B"},
+    "MonorailCurveActive-v1": {**ACTIVE_KWARGS, **ENV_SPECS["MonorailCurve-v0"]},
+})
+
 #: Vector-only ids (not in ENV_SPECS: ``gym.make`` of them raises, saying to use ``gym.make_vec``).
 #: ``MonorailTrainPerCar-v1``: the cars of ``num_envs / n_cars`` MonorailTrain-v1 trains, each car a
 #: sub-env with its own observation, dampers and reward (``envs/per_car_vector.py``).
@@ -101,6 +113,6 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "LINE_ENTRY_POINT", "LINE_ENV_IDS", "LINE_ENV_SPECS",
+__all__ = ["ACTIVE_KWARGS", "ACTUATOR_POWER_WEIGHT", "ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "LINE_ENTRY_POINT", "LINE_ENV_IDS", "LINE_ENV_SPECS",
            "PER_CAR_ENTRY_POINT", "PER_CAR_ENV_SPECS", "PER_CAR_VECTOR_ENTRY_POINT", "VECTOR_ENTRY_POINT",
            "MonorailLineEnv", "MonorailTrainEnv", "register_envs"]

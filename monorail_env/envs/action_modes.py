@@ -43,7 +43,8 @@ CommandMap = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 def _force_command(action: np.ndarray, force_scale_N: np.ndarray, max_current_A: np.ndarray) -> np.ndarray:
-    """N: ``a * F_scale`` (force mode's force, passive_offset mode's offset)."""
+    """N: ``a * F_scale`` (force mode's force, passive_offset and active modes' offset; active mode's
+    F_scale is the actuator's force limit)."""
     return action * force_scale_N
 
 
@@ -85,6 +86,9 @@ MODES: tuple[ActionMode, ...] = (
     ActionMode("passive_offset", "commanded_damper_force_offset",
                "a force a * F_scale (N) added to the passive damper's force (0: passive)", _force_command),
     ActionMode("passive", None, "the passive hydraulic dampers; actions are validated and ignored", None),
+    ActionMode("active", "commanded_actuator_force",
+               "a force a * F_limit (N) of a force actuator beside the passive damper (0: passive; fully "
+               "active: it may push; vehicle.actuator's force, stroke and bandwidth limits)", _force_command),
 )
 #: The ``action_mode`` names, in ``MODES`` order.
 ACTION_MODES: tuple[str, ...] = tuple(m.name for m in MODES)

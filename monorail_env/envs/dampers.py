@@ -45,7 +45,8 @@ class DamperSelection:
     indices: np.ndarray
     #: their names (the env's ``action_names``)
     names: list[str]
-    #: the force (N) action 1 commands in force mode: the full-current force at REFERENCE_DAMPER_VELOCITY_MPS
+    #: the force (N) action 1 commands in force mode: the full-current force at REFERENCE_DAMPER_VELOCITY_MPS;
+    #: in active mode the actuators' force limit (issue 29 §2)
     force_scale_N: np.ndarray
     #: the coil current (A) action 1 commands in current mode
     max_current_A: np.ndarray
@@ -78,8 +79,10 @@ def select_dampers(sim: TrainSimulator, controlled: str | tuple[str, ...], mode:
     if mode != "passive":
         sim.set_damper_mode(ctrl_idx, mode)
     sim.damper_command[:] = sim.damper_rest_command
-    return DamperSelection(indices=ctrl_idx, names=[all_names[i] for i in idx],
-                           force_scale_N=sim.damper_full_current_force_N(REFERENCE_DAMPER_VELOCITY_MPS)[ctrl_idx],
+    force_scale_N = sim.damper_full_current_force_N(REFERENCE_DAMPER_VELOCITY_MPS)[ctrl_idx]
+    if mode == "active":  # issue 29 §2: action 1 is the actuator's force limit
+        force_scale_N = sim.actuator_force_limit_N[ctrl_idx].copy()
+    return DamperSelection(indices=ctrl_idx, names=[all_names[i] for i in idx], force_scale_N=force_scale_N,
                            max_current_A=sim.damper_max_current_A[ctrl_idx])
 
 

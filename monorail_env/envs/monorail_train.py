@@ -147,6 +147,14 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       is a linear function of the observations.
     * ``action_mode="current"``: the action is the normalised coil current,
       ``I = (a + 1) / 2 * I_max`` (A, ``I_max`` = 2 A): -1 is off, 0 is half current, +1 is full.
+    * ``action_mode="active"`` (fully active, issue 29 §2; docs/active.md): a force actuator in each
+      controlled slot, in parallel with the passive damper (or replacing it, per vehicle file:
+      ``vehicle.actuator``), adds ``a * F_limit`` (its force limit, 10 kN lateral, 8 kN vertical by
+      default) to the passive damper's force, and may push as well as resist: the command is clipped
+      to the force limit, lagged first order (10 Hz), and faded out where it would push the stroke
+      past its limit (3 cm lateral, 4 cm vertical). Action 0 is the passive damper.
+      ``info["actuator_force"]`` (N) and ``info["actuator_electric_power"]`` (W, the step's mean; one
+      efficiency, 0.8, for motoring and regeneration) report it.
     * ``action_mode="passive"``: the baseline; actions are validated and ignored, and every damper
       is the passive hydraulic damper (same reward and summary, for comparison).
 
@@ -212,7 +220,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       as p grows, so it aims at the D2 maximum (a policy that lowers the peaks below passive's earns
       it back). ``monorail train``'s ``lagrangian`` option adapts the weight during training.
     * ``reward_energy = -energy_weight * sum(P) / (n_controlled * 100 W)``: the dissipated power of
-      the controlled dampers at the end of the step (default weight 0).
+      the controlled dampers at the end of the step (default weight 0). In ``action_mode="active"`` it
+      also holds ``-actuator_power_weight * sum(P_e) / (n_controlled * 100 W)``, the actuators' net
+      electrical power (drawn less regenerated, mean over the step; ``info["actuator_electric_power"]``).
     * ``reward_termination = -termination_penalty * steps_left`` on a terminating step, else 0, so
       that ending the episode early never pays (a passive class-A step costs about 1.2).
 
@@ -362,6 +372,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         d2_excess_weight: float = 0.0,
         d2_excess_power: float = 1.0,
         energy_weight: float = 0.0,
+        actuator_power_weight: float = 0.0,
         termination_penalty: float = 10.0,
         terminate_on_liftoff: bool = True,
         sensor_noise_std: float | Sequence[float] = 0.0,
@@ -402,6 +413,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                              f"twin's D2 is the reference), got comfort_baseline = {comfort_baseline!r}")
         self.d2_excess_power = number("d2_excess_power", d2_excess_power, 1.0, MAX_D2_EXCESS_POWER)
         self.energy_weight = _weight("energy_weight", energy_weight)
+        self.actuator_power_weight = _weight("actuator_power_weight", actuator_power_weight)  # issue 29 §2
         self.termination_penalty = _weight("termination_penalty", termination_penalty)
         for name, flag in (("terminate_on_liftoff", terminate_on_liftoff), ("observe_damper_state",
                            observe_damper_state), ("observe_previous_action", observe_previous_action),
@@ -438,6 +450,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._twin: TrainSimulator | None = None
         #: the action whose step a vector env has begun and stepped (``step`` then only ends it)
         self._physics_ahead: Any = None
+        self._actuator_energy_J = 0.0  # issue 29 §2: the actuators' electrical energy before a step (J)
         self._noise_std_pair = observation.noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = observation.noise_pair("sensor_bias_std", sensor_bias_std)
 
@@ -766,6 +779,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if to_command is not None:
             command = to_command(a, self._force_scale_N, self._max_current_A)
             sim.damper_command[self._ctrl_idx] = command
+        if mode == "active":  # issue 29 §2: the actuators' electrical energy before the step
+            self._actuator_energy_J = float(sim.actuator_electric_energy_J[self._ctrl_idx].sum())
         self._step_count += 1
         self._pending = (mode, command, None)
 
@@ -837,9 +852,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         terminated = "termination_reason" in ends
         truncated = "truncation_reason" in ends
         d2_worst = float(self._d2_b[worst_bogie])
+        # issue 29 §2: the actuators' mean electrical power over the step (W), active mode only
+        actuator_W = ((float(sim.actuator_electric_energy_J[self._ctrl_idx].sum()) - self._actuator_energy_J)
+                      / self.dt if mode == "active" else None)
         reward, terms = train_reward(self, sum_vertical, sum_lateral, mean_square.shape[0] * mean_square.shape[1],
                                      d2_worst, d2_twin_worst, power_sum, len(self._ctrl_idx),
-                                     termination_term(self.termination_penalty, terminated, steps_left))
+                                     termination_term(self.termination_penalty, terminated, steps_left), actuator_W)
         cost = d2_cost(d2_worst, self.d2_threshold)
         if self.info_level == "minimal":
             info = {**terms, **ends, "cost": cost, "time_s": sim.time_s}
@@ -858,6 +876,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             info[spec.info_key] = command.copy()
         if spec.reports_current:
             info["damper_current"] = sim.damper_current_A[self._ctrl_idx]
+        if actuator_W is not None:  # issue 29 §2
+            info["actuator_force"] = sim.actuator_force_N[self._ctrl_idx]
+            info["actuator_electric_power"] = actuator_W
         if terminated or truncated:
             info["episode_summary"] = self._episode_summary()
             self._ended = ends.get("termination_reason") or ends.get("truncation_reason")

@@ -56,6 +56,7 @@ class RewardWeights(Protocol):
     d2_excess_weight: float
     d2_excess_power: float
     energy_weight: float
+    actuator_power_weight: float  # active mode only (issue 29 §2)
 
 
 def d2_penalty(d2: Any, threshold: float) -> Any:
@@ -122,15 +123,20 @@ def reward_terms(weights: RewardWeights, vertical_mean_square: Any, lateral_mean
 
 def train_reward(weights: RewardWeights, vertical_sum: float, lateral_sum: float, n_channels: int,
                  d2_worst: float, d2_twin_worst: float | None, power_sum_W: float, n_dampers: int,
-                 termination: float) -> tuple[float, dict[str, float]]:
+                 termination: float, actuator_power_W: float | None = None) -> tuple[float, dict[str, float]]:
     """The train's reward and its terms: ``vertical_sum``/``lateral_sum`` the sums over the
     ``n_channels`` floor points of every car of the weighted mean squares less the twin's (as
-    ``end_of_step`` returns them), the worst bogie's D2 of the train (and of its twin, or None). The
+    ``end_of_step`` returns them), the worst bogie's D2 of the train (and of its twin, or None);
+    ``actuator_power_W``: in active mode the actuators' net electrical power, the step's mean (W),
+    which ``reward_energy`` also holds at ``actuator_power_weight`` (issue 29 §2; None elsewhere). The
     reward is the terms' correctly rounded sum (``math.fsum``)."""
     terms = reward_terms(weights, vertical_sum / n_channels, lateral_sum / n_channels, d2_worst, d2_twin_worst,
                          power_sum_W, n_dampers, termination)
     if d2_twin_worst is not None:
         terms["reward_d2"] = float(terms["reward_d2"])  # numpy's pow (d2_excess_power > 1) gives a numpy float
+    if actuator_power_W is not None:  # issue 29 §2: the actuators' power, next to the dampers' energy
+        terms["reward_energy"] -= weights.actuator_power_weight * actuator_power_W / (
+            n_dampers * REFERENCE_DAMPER_POWER_W)
     return math.fsum(terms.values()), terms
 
 

@@ -59,6 +59,8 @@ class EnvSettings:
     d2_excess_power: float = _setting(1.0, "1: the D2 excess is max(0, D2 - D2_twin); p > 1: the signed "
                                       "p-power difference, aimed at the D2 maximum")
     energy_weight: float = _setting(0.0, "dissipated-power penalty weight")
+    actuator_power_weight: float = _setting(0.0, 'electrical-power penalty weight of the force actuators '
+                                            '(action_mode="active" only)')
     termination_penalty: float = _setting(10.0, "cost per step left when the episode terminates early")
     terminate_on_liftoff: bool = _setting(True, "end the episode when a stabilizing tyre lifts off")
     sensor_noise_std: float | Sequence[float] = _setting(0.0, "white noise on the acceleration channels: a "

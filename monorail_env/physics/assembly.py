@@ -319,10 +319,10 @@ def _add_inter_car_dampers(layout: TrainLayout, car_part, add_damper, first_row:
     def add(name: str, front, rear, y: float, axis: tuple[int, int, int], c: float) -> None:
         pa = (-front.length_m / 2, y, icd.height_m - front.body_z_m - front.sink_m)
         pb = (rear.length_m / 2, y, icd.height_m - rear.body_z_m - rear.sink_m)
-        # the MR columns are filled (the lateral damper's) only so that per-damper MR arrays stay
-        # finite; these rows are never put in an MR mode (TrainSimulator.set_damper_mode refuses)
+        # the MR and actuator columns are filled (the lateral damper's) only so that per-damper arrays
+        # stay finite; these rows are never put in an MR mode (TrainSimulator.set_damper_mode refuses)
         add_damper(name, car_part(front, pa[0]), pa, car_part(rear, pb[0]), pb, axis, c, blow,
-                   icd.post_blowoff_ratio, layout.vehicle.mr_damper.lateral)
+                   icd.post_blowoff_ratio, layout.vehicle.mr_damper.lateral, layout.vehicle.actuator.lateral)
         rows.append(first_row + len(rows))
 
     for cp in layout.couplers:
@@ -494,7 +494,7 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
         bush_names.append(name)
         return len(bush_names) - 1
 
-    def add_damper(name, a, pa, b, pb, axis, c, blow, post, mr):
+    def add_damper(name, a, pa, b, pb, axis, c, blow, post, mr, act):
         row = np.zeros(K.DF_NCOL)
         row[K.DF_PA:K.DF_PA + 3] = pa
         row[K.DF_PB:K.DF_PB + 3] = pb
@@ -503,6 +503,10 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
         row[K.DF_C0_OFF:K.DF_TAU + 1] = (
             mr.viscous_off_Nspm, mr.viscous_on_Nspm, mr.yield_force_off_N, mr.yield_force_max_N,
             mr.current_scale_A, mr.max_current_A, mr.smoothing_velocity_mps, mr.lag_time_constant_s,
+        )
+        row[K.DF_ACT_FMAX:K.DF_ACT_PARALLEL + 1] = (  # the force actuator of MODE_ACTIVE (vehicle.actuator)
+            act.force_limit_N, act.stroke_limit_m, act.lag_time_constant_s, act.efficiency,
+            1.0 if act.parallel_to_passive_damper else 0.0,
         )
         damp_i.append((a, dof(a), b, dof(b), 0))
         damp_f.append(row)
@@ -566,12 +570,12 @@ def build_tables(layout: TrainLayout, model: mujoco.MjModel) -> KernelTables:
             pa, pb = pts(sec.lateral_damper_height_m)
             add_damper(damper_name(car.index, bogie_key, "lateral"), bb, pa, cb, pb, (0, 1, 0),
                        sec.lateral_damper_damping_Nspm, sec.lateral_damper_blowoff_force_N,
-                       sec.damper_post_blowoff_ratio, v.mr_damper.lateral)
+                       sec.damper_post_blowoff_ratio, v.mr_damper.lateral, v.actuator.lateral)
             for side, lab in ((1, "l"), (-1, "r")):
                 pa, pb = pts(sec.vertical_damper_height_m, side * sec.vertical_damper_half_spacing_m)
                 add_damper(damper_name(car.index, bogie_key, "vertical", lab), bb, pa, cb, pb, (0, 0, 1),
                            sec.vertical_damper_damping_Nspm, sec.vertical_damper_blowoff_force_N,
-                           sec.damper_post_blowoff_ratio, v.mr_damper.vertical)
+                           sec.damper_post_blowoff_ratio, v.mr_damper.vertical, v.actuator.vertical)
 
     coupler_front = _add_coupler_joints(layout, body, car_part, add_bush, bush_i, bush_f,
                                         float(model.opt.timestep))

@@ -75,15 +75,32 @@ DI_A, DI_ADOF, DI_B, DI_BDOF, DI_MODE = 0, 1, 2, 3, 4
 #: one closest to r times the passive damper's force at this velocity; r = 1 is the passive damper);
 #: an MR damper commanded by a force added to the passive damper's force at this velocity (the
 #: realised force is the feasible one closest to the sum; 0 is the passive damper).
-MODE_PASSIVE, MODE_MR_FORCE, MODE_MR_CURRENT, MODE_MR_DAMPING, MODE_MR_PASSIVE_OFFSET = 0, 1, 2, 3, 4
+#: MODE_ACTIVE (issue 29 §2): a force actuator (``vehicle.actuator``) in parallel with the passive
+#: hydraulic damper, or replacing it (DF_ACT_PARALLEL 0: the actuator then also carries the passive
+#: damper's force at this velocity in its command, so a zero command emulates that damper); its
+#: command (N, added to the passive force) is clipped to +-DF_ACT_FMAX, lagged first order with the
+#: time constant DF_ACT_TAU (implicit Euler, as the MR lag), and an actuator at its stroke limit
+#: DF_ACT_STROKE cannot push further out (``_actuator_stroke_gate``).
+MODE_PASSIVE, MODE_MR_FORCE, MODE_MR_CURRENT, MODE_MR_DAMPING, MODE_MR_PASSIVE_OFFSET, MODE_ACTIVE = 0, 1, 2, 3, 4, 5
 # damp_f: pA(3) pB(3) axis in A(3); passive: damping, blow-off force, post-blow-off ratio;
 # MR (Bingham, smooth sign): viscous c0 off/on (N s/m), yield force off/max (N), current scale I0 (A),
 # maximum current (A), smoothing velocity v0 (m/s), command lag time constant (s)
 DF_PA, DF_PB, DF_AXIS, DF_C, DF_BLOW, DF_POST = 0, 3, 6, 9, 10, 11
-DF_C0_OFF, DF_C0_ON, DF_FC_OFF, DF_FC_MAX, DF_I0, DF_IMAX, DF_V0, DF_TAU, DF_NCOL = range(12, 21)
+# actuator (MODE_ACTIVE): force limit (N), stroke limit (m, from the static length), lag time constant
+# 1 / (2 pi bandwidth) (s), efficiency of motoring and of regeneration (0-1], 1 in parallel with the
+# passive damper / 0 replacing it
+DF_C0_OFF, DF_C0_ON, DF_FC_OFF, DF_FC_MAX, DF_I0, DF_IMAX, DF_V0, DF_TAU = range(12, 20)
+DF_ACT_FMAX, DF_ACT_STROKE, DF_ACT_TAU, DF_ACT_EFF, DF_ACT_PARALLEL, DF_NCOL = range(20, 26)
+#: Fraction of the stroke limit over which an actuator's outward force fades to 0 (``_actuator_stroke_gate``).
+ACTUATOR_STROKE_FADE = 0.1
 # damp_out: relative velocity (m/s, extension +), stroke (m), force on B along the axis (N),
-# lagged command (N or A: the MR damper's state), coil current (A), dissipated power (W)
-DO_VREL, DO_STROKE, DO_FORCE, DO_STATE, DO_CURRENT, DO_POWER, DO_NCOL = range(7)
+# lagged command (N or A: the MR damper's state; the actuator's lagged force), coil current (A),
+# dissipated power (W)
+# (the passive part's in MODE_ACTIVE); then the actuator's (MODE_ACTIVE, else 0): its force on B along the
+# axis (N, included in DO_FORCE), mechanical power delivered, force x relative velocity (W, + motoring),
+# electrical power drawn (W, - regenerated), and the integrals of the two since the reset (J)
+DO_VREL, DO_STROKE, DO_FORCE, DO_STATE, DO_CURRENT, DO_POWER = range(6)
+DO_ACT_FORCE, DO_ACT_POWER, DO_ACT_ELECTRIC, DO_ACT_WORK, DO_ACT_ENERGY, DO_NCOL = range(6, 12)
 # car_out: s of the body CoM (m), speed along the track (m/s), traction force on the car (N)
 CO_S, CO_V, CO_TRACTION, CO_NCOL = 0, 1, 2, 3
 # gp: global parameters
@@ -956,6 +973,53 @@ def _implicit_bar_joints(xmat, qvel, bush_i, bush_f, wrench, dt):
 
 
 @nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _actuator_stroke_gate(force, stroke, limit):
+    """The actuator's force with its outward part faded out at the end of its stroke: a force that
+    would extend the stroke beyond +limit (force > 0 there) or compress it beyond -limit (force < 0)
+    falls linearly from full at (1 - ACTUATOR_STROKE_FADE) * limit to 0 at the limit and stays 0
+    beyond (the actuator's end-of-travel protection; the suspension's own stops are the model's
+    elsewhere). A force pulling back towards the centre is never cut."""
+    if force * stroke <= 0.0:
+        return force
+    band = ACTUATOR_STROKE_FADE * limit
+    x = (limit - abs(stroke)) / band
+    if x >= 1.0:
+        return force
+    if x <= 0.0:
+        return 0.0
+    return force * x
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
+def _actuator(p, v, stroke, command, damp_out, e, dt):
+    """MODE_ACTIVE: the total force on B (N) of the passive damper (where in parallel) and the force
+    actuator, whose state (lagged force), power and energies go into ``damp_out`` row e.
+
+    Command: ``command`` (N) plus, where the actuator replaces the damper, the passive damper's force
+    at this velocity, clipped to the force limit; lag: implicit Euler of tau dF/dt = F_cmd - F; the
+    stroke gate after it. Electrical power P_e = P_m / eta where the actuator delivers power
+    (P_m = F v > 0, motoring) and P_e = eta P_m where it absorbs it (regenerating, P_e < 0)."""
+    passive = passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST])
+    parallel = p[DF_ACT_PARALLEL] > 0.0
+    want = command if parallel else command + passive
+    f_max = p[DF_ACT_FMAX]
+    want = min(max(want, -f_max), f_max)
+    lag = dt / (p[DF_ACT_TAU] + dt)
+    state = damp_out[e, DO_STATE] + lag * (want - damp_out[e, DO_STATE])
+    damp_out[e, DO_STATE] = state
+    f_act = _actuator_stroke_gate(state, stroke, p[DF_ACT_STROKE])
+    p_mech = f_act * v
+    eta = p[DF_ACT_EFF]
+    p_elec = p_mech / eta if p_mech > 0.0 else p_mech * eta
+    damp_out[e, DO_ACT_FORCE] = f_act
+    damp_out[e, DO_ACT_POWER] = p_mech
+    damp_out[e, DO_ACT_ELECTRIC] = p_elec
+    damp_out[e, DO_ACT_WORK] += p_mech * dt
+    damp_out[e, DO_ACT_ENERGY] += p_elec * dt
+    return f_act + passive if parallel else f_act
+
+
+@nb.njit(inline="always", cache=True, fastmath=True, error_model="numpy")
 def _dampers(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt):
     """Dampers: the slots a semi-active controller takes over (passive, or an MR damper by mode)."""
     for e in range(damp_i.shape[0]):
@@ -974,6 +1038,8 @@ def _dampers(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt):
         current = 0.0
         if mode == MODE_PASSIVE:
             f = passive_damper_force(v, p[DF_C], p[DF_BLOW], p[DF_POST])
+        elif mode == MODE_ACTIVE:
+            f = _actuator(p, v, stroke, damp_cmd[e], damp_out, e, dt)
         else:
             # first-order lag of the command (coil inductance and field build-up), implicit Euler
             lag = dt / (p[DF_TAU] + dt)
@@ -1005,7 +1071,10 @@ def _dampers(xpos, xmat, qvel, damp_i, damp_f, damp_cmd, damp_out, wrench, dt):
                 current = -1.0  # not computed per step: see mr_current_for_force
             f = -mag if v > 0 else mag
         damp_out[e, DO_CURRENT] = current
-        damp_out[e, DO_POWER] = -f * v
+        if mode == MODE_ACTIVE:
+            damp_out[e, DO_POWER] = -(f - damp_out[e, DO_ACT_FORCE]) * v  # the passive part's dissipation
+        else:
+            damp_out[e, DO_POWER] = -f * v
         damp_out[e, DO_VREL] = v
         damp_out[e, DO_STROKE] = stroke
         damp_out[e, DO_FORCE] = f

@@ -640,7 +640,8 @@ class TrainSimulator:
 
     # ------------------------------------------------------------------ dampers
     DAMPER_MODES = {"passive": K.MODE_PASSIVE, "force": K.MODE_MR_FORCE, "current": K.MODE_MR_CURRENT,
-                    "damping": K.MODE_MR_DAMPING, "passive_offset": K.MODE_MR_PASSIVE_OFFSET}
+                    "damping": K.MODE_MR_DAMPING, "passive_offset": K.MODE_MR_PASSIVE_OFFSET,
+                    "active": K.MODE_ACTIVE}
 
     @property
     def damper_names(self) -> list[str]:
@@ -685,7 +686,8 @@ class TrainSimulator:
         it; it is the kernel's buffer). Its unit is the damper's mode's (``set_damper_mode``): N in
         "force" mode (the force on the car body along the axis) and in "passive_offset" mode (added to
         the passive force), A in "current" mode, a dimensionless ratio to the passive damper's force in
-        "damping" mode (1 at rest); "passive" dampers ignore it."""
+        "damping" mode (1 at rest), N added to the passive damper's force in "active" mode (the force
+        actuator's command, ``vehicle.actuator``); "passive" dampers ignore it."""
         return self._damper_command
 
     @property
@@ -741,6 +743,37 @@ class TrainSimulator:
     def damper_current_A(self) -> np.ndarray:
         """Each MR damper's coil current after its lag (A; 0 for passive dampers)."""
         return self.outputs["damp_out"][:, K.DO_CURRENT]
+
+    @property
+    def actuator_force_N(self) -> np.ndarray:
+        """Each damper slot's force actuator's force on the car body along the axis (N; 0 outside
+        "active" mode): part of ``damper_force_N``, which adds the passive damper's where in parallel."""
+        return self.outputs["damp_out"][:, K.DO_ACT_FORCE]
+
+    @property
+    def actuator_power_W(self) -> np.ndarray:
+        """Each actuator's mechanical power, force x relative velocity (W; > 0 delivered, motoring)."""
+        return self.outputs["damp_out"][:, K.DO_ACT_POWER]
+
+    @property
+    def actuator_electric_power_W(self) -> np.ndarray:
+        """Each actuator's electrical power (W; > 0 drawn, < 0 regenerated; ``kernel._actuator``)."""
+        return self.outputs["damp_out"][:, K.DO_ACT_ELECTRIC]
+
+    @property
+    def actuator_work_J(self) -> np.ndarray:
+        """Each actuator's mechanical work since the reset (J, the integral of ``actuator_power_W``)."""
+        return self.outputs["damp_out"][:, K.DO_ACT_WORK]
+
+    @property
+    def actuator_electric_energy_J(self) -> np.ndarray:
+        """Each actuator's electrical energy since the reset (J; > 0 drawn net)."""
+        return self.outputs["damp_out"][:, K.DO_ACT_ENERGY]
+
+    @property
+    def actuator_force_limit_N(self) -> np.ndarray:
+        """Each damper slot's actuator force limit (N, ``vehicle.actuator``)."""
+        return self.tables.damp_f[:, K.DF_ACT_FMAX]
 
     def damper_full_current_force_N(self, velocity_mps: float) -> np.ndarray:
         """Each damper's MR full-current force (N) at a relative velocity, with the velocity's sign

@@ -185,3 +185,20 @@ mr_damper:
     max_current_A: 2.0                  # [E]
     smoothing_velocity_mps: 0.01        # [E]
     lag_time_constant_s: 0.02           # [E]
+
+# Force actuators of the fully active mode (action_mode "active", issue 29 §2; the other modes do not
+# use them): one per lateral and vertical damper slot, in parallel with the passive hydraulic damper.
+# No source for a straddle monorail's active suspension was found; every value is an estimate [E].
+actuator:
+  lateral:
+    force_limit_N: 1.0e4                # [E] the lateral damper's blow-off force: the force the slot and its brackets are built for (the MR damper gives 12.8 kN at 0.1 m/s)
+    stroke_limit_m: 0.03                # [E] the lateral bump stop's free play (secondary_suspension.bump_stop_gap_m)
+    bandwidth_Hz: 10.0                  # [E] electromechanical (ball-screw) actuators of active rail secondary suspensions are built for the car-body modes (1-2 Hz) and the ride band; a 10 Hz first-order lag (16 ms) is a round value of that class, faster than the MR coil's 20 ms
+    efficiency: 0.8                     # [E] motor, drive and screw of about 0.9-0.95 each; one value for motoring (P_e = P_m / 0.8) and regeneration (P_e = 0.8 P_m); copper losses at standstill are not modelled
+    parallel_to_passive_damper: true    # [E] in parallel (fail-safe: the passive damper stays if the actuator fails); false replaces the damper
+  vertical:
+    force_limit_N: 8.0e3                # [E] the vertical damper's blow-off force, as the lateral
+    stroke_limit_m: 0.04                # [E] a few cm of air-spring travel about the levelled height
+    bandwidth_Hz: 10.0                  # [E] as the lateral
+    efficiency: 0.8                     # [E] as the lateral
+    parallel_to_passive_damper: true    # [E] as the lateral
