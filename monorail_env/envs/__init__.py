@@ -51,8 +51,12 @@ ENV_SPECS.update({
 #: actuators' net electrical power in the reward at ACTUATOR_POWER_WEIGHT (``actuator_power_weight``).
 #: Their own names rather than a v2 of the semi-active ids: the action means another machine, and the
 #: semi-active ids stay the project's main task. Straight (class B) and the R100 curve, as the v1 pair.
-ACTUATOR_POWER_WEIGHT = 0.1
-ACTIVE_KWARGS: dict[str, Any] = {**V1_KWARGS, "action_mode": "active", "actuator_power_weight": ACTUATOR_POWER_WEIGHT}
+#: Weight 1: 100 W per actuator (the energy term's reference power) costs one unit, as much as a comfort
+#: term at Sperling 2.5; measured, the active oracle draws about 80 W per actuator on class B at 80 km/h
+#: (about 0.8 a step) where it gains about 12 a step of comfort over passive (docs/active.md).
+ACTUATOR_POWER_WEIGHT = 1.0
+ACTIVE_KWARGS: dict[str, Any] = {**V1_KWARGS, "action_mode": "active",
+                                 "actuator_power_weight": ACTUATOR_POWER_WEIGHT}
 ENV_SPECS.update({
     "MonorailTrainActive-v1": {**ACTIVE_KWARGS, "track_class": "B"},
     "MonorailCurveActive-v1": {**ACTIVE_KWARGS, **ENV_SPECS["MonorailCurve-v0"]},
@@ -113,6 +117,7 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["ACTIVE_KWARGS", "ACTUATOR_POWER_WEIGHT", "ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "LINE_ENTRY_POINT", "LINE_ENV_IDS", "LINE_ENV_SPECS",
+__all__ = ["ACTIVE_KWARGS", "ACTUATOR_POWER_WEIGHT",
+           "ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "LINE_ENTRY_POINT", "LINE_ENV_IDS", "LINE_ENV_SPECS",
            "PER_CAR_ENTRY_POINT", "PER_CAR_ENV_SPECS", "PER_CAR_VECTOR_ENTRY_POINT", "VECTOR_ENTRY_POINT",
            "MonorailLineEnv", "MonorailTrainEnv", "register_envs"]

@@ -129,7 +129,8 @@ DOCUMENTED_MODES = {"force": ("commanded_damper_force", K.MODE_MR_FORCE),
                     "current": ("commanded_damper_current", K.MODE_MR_CURRENT),
                     "damping": ("commanded_damping_ratio", K.MODE_MR_DAMPING),
                     "passive_offset": ("commanded_damper_force_offset", K.MODE_MR_PASSIVE_OFFSET),
-                    "passive": (None, K.MODE_PASSIVE)}
+                    "passive": (None, K.MODE_PASSIVE),
+                    "active": ("commanded_actuator_force", K.MODE_ACTIVE)}
 
 
 def test_the_action_mode_table_names_every_documented_mode_and_each_is_a_simulator_damper_mode():
@@ -143,13 +144,13 @@ def test_the_action_mode_table_names_every_documented_mode_and_each_is_a_simulat
     from monorail_env.physics.simulator import TrainSimulator
 
     assert set(ACTION_MODES) == set(DOCUMENTED_MODES) == set(TrainSimulator.DAMPER_MODES)
-    assert fuzz.MODES == ACTION_MODES == ("force", "current", "damping", "passive_offset", "passive")
+    assert fuzz.MODES == ACTION_MODES == ("force", "current", "damping", "passive_offset", "passive", "active")
     for name, (key, code) in DOCUMENTED_MODES.items():
         assert TrainSimulator.DAMPER_MODES[name] == code
         assert COMMAND_INFO_KEYS.get(name) == key
     assert all(m.description for m in MODES)
     meaning = EnvSettings.__dataclass_fields__["action_mode"].metadata["meaning"]
-    assert meaning == '"force", "current", "damping", "passive_offset" or "passive"'
+    assert meaning == '"force", "current", "damping", "passive_offset", "passive" or "active"'
     assert meaning in (MonorailTrainEnv.__doc__ or "")
 
 
@@ -157,7 +158,8 @@ def test_the_action_mode_table_names_every_documented_mode_and_each_is_a_simulat
 def test_each_action_mode_sets_its_kernel_mode_and_reports_its_command_under_its_key(mode_env, mode):
     """The command a mode's step sends and shows in ``info``, against the documented maps: force and
     passive_offset ``a * F_scale``, current ``(a + 1) / 2 * I_max``, damping ``1 + a`` below 0 and
-    ``8**a`` above; passive sends none (the command stays at rest)."""
+    ``8**a`` above; active ``a * F_limit`` (the vehicle file's actuator force limit); passive sends none
+    (the command stays at rest)."""
     env = mode_env
     env.reset(seed=1, options={"action_mode": mode})
     sim = env.simulator
@@ -170,9 +172,11 @@ def test_each_action_mode_sets_its_kernel_mode_and_reports_its_command_under_its
     scale = np.array([mr(n).viscous_on_Nspm * V_REF + mr(n).yield_force_max_N
                       * math.tanh(V_REF / mr(n).smoothing_velocity_mps) for n in env.action_names])
     i_max = np.array([mr(n).max_current_A for n in env.action_names])
+    f_limit = np.array([(VEH.actuator.lateral if "lateral" in n else VEH.actuator.vertical).force_limit_N
+                        for n in env.action_names])
     expected = {"force": a * scale, "passive_offset": a * scale, "current": (a + 1.0) / 2.0 * i_max,
                 "damping": np.array([1.0 + x if x <= 0 else 8.0**x for x in a]),
-                "passive": np.zeros_like(a)}[mode]
+                "passive": np.zeros_like(a), "active": a * f_limit}[mode]
     np.testing.assert_allclose(sim.damper_command[env._ctrl_idx], expected, rtol=1e-6)
     if key:
         np.testing.assert_allclose(info[key], expected, rtol=1e-6)

@@ -7,6 +7,9 @@ import warnings
 import gymnasium as gym
 import pytest
 from env_helpers import ALL_IDS, gl_status
+
+#: The fully active ids (issue 29 §2).
+ACTIVE_IDS = ("MonorailTrainActive-v1", "MonorailCurveActive-v1")
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -14,7 +17,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 UNBOUNDED_OBS = "observation space m"
 
 
-@pytest.mark.parametrize("env_id", ALL_IDS)
+@pytest.mark.parametrize("env_id", [*ALL_IDS, *ACTIVE_IDS])
 def test_gymnasium_and_sb3_checkers_pass(env_id):
     env = gym.make(env_id, episode_duration=0.5).unwrapped
     rendering, _ = gl_status()

@@ -128,11 +128,12 @@ def test_stroke_limit_no_outward_force_beyond_it_and_the_fade_before_it():
     assert np.all(np.abs(s[500:].mean(axis=0)) < 2.0 * limit)
 
 
-def test_power_balance_work_from_the_stroke_and_the_efficiency_model():
+def test_power_balance_work_from_the_poses_and_the_efficiency_model():
     """Over 1.5 s of a varying command on a rough beam: the kernel's work integral is force x
     relative velocity summed; the same work from the force times the attachment points' displacement
-    along the axis (MuJoCo's poses, not velocities) agrees within 2 % of the energy moved; the electrical energy is P / eta while motoring and eta P while
-    regenerating, summed; and the total damper force is the passive damper's plus the actuator's."""
+    along the axis (MuJoCo's poses, not velocities) agrees within 2 % of the energy moved; the
+    electrical energy is P / eta while motoring and eta P while regenerating, summed; and the total
+    damper force is the passive damper's plus the actuator's."""
     eta = load_vehicle().actuator.lateral.efficiency
     assert load_vehicle().actuator.vertical.efficiency == eta
     sim, ctrl = _sim()
