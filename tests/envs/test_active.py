@@ -70,7 +70,8 @@ def test_the_action_is_the_actuators_force_and_the_reward_holds_its_power():
 
 
 def test_the_active_ids_are_the_v1_scenarios_with_the_actuators_and_the_semi_active_ids_are_unchanged():
-    for active, semi in (("MonorailTrainActive-v1", "MonorailTrain-v1"), ("MonorailCurveActive-v1", "MonorailCurve-v1")):
+    pairs = (("MonorailTrainActive-v1", "MonorailTrain-v1"), ("MonorailCurveActive-v1", "MonorailCurve-v1"))
+    for active, semi in pairs:
         a, s = gym.spec(active).kwargs, gym.spec(semi).kwargs
         assert a == {**s, "action_mode": "active", "actuator_power_weight": envs.ACTUATOR_POWER_WEIGHT}
         assert s["action_mode"] == "passive_offset" and "actuator_power_weight" not in s

@@ -7,11 +7,11 @@ import warnings
 import gymnasium as gym
 import pytest
 from env_helpers import ALL_IDS, gl_status
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 #: The fully active ids (issue 29 §2).
 ACTIVE_IDS = ("MonorailTrainActive-v1", "MonorailCurveActive-v1")
-from gymnasium.utils.env_checker import check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 #: Warnings both checkers give every MuJoCo-style env with unbounded observations (HalfCheetah too).
 UNBOUNDED_OBS = "observation space m"
