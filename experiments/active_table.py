@@ -36,7 +36,7 @@ ROWS = (
     ("LQR oracle, active", fixed.ACTIVE_ORACLE, "MonorailTrainActive-v1"),
 )
 #: Evaluation beams, apart from the tuning seeds of the laws (2000100-) and the oracle (1000-1002).
-SEEDS = (5290000, 5290001)
+SEEDS = (5290000, 5290001, 5290002)
 
 
 def ride(controller: str, env_id: str, seeds: tuple[int, ...], duration_s: float) -> list[dict[str, Any]]:
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="docs/active")
     parser.add_argument("--seeds", default=",".join(map(str, SEEDS)), help="comma-separated beam seeds")
-    parser.add_argument("--duration", type=float, default=10.0, help="episode length (s)")
+    parser.add_argument("--duration", type=float, default=20.0, help="episode length (s)")
     args = parser.parse_args(argv)
     seeds = tuple(int(s) for s in args.seeds.split(","))
     t0 = time.perf_counter()
