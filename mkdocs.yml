@@ -18,6 +18,7 @@ not_in_nav: |
   /scaling/
   /fuzz/
   /figures/
+  /active/
 hooks:
   - docs/_scripts/hooks.py
 validation:
@@ -89,6 +90,7 @@ nav:
       - Control operating range: control_operating_range.md
       - Lines as scenarios: lines.md
       - Crosswind: wind.md
+      - Fully active suspension: active.md
   - How-tos:
       - Add a vehicle file: howto/vehicle.md
       - Add a track: howto/track.md

@@ -52,8 +52,8 @@ ENV_SPECS.update({
 #: Their own names rather than a v2 of the semi-active ids: the action means another machine, and the
 #: semi-active ids stay the project's main task. Straight (class B) and the R100 curve, as the v1 pair.
 #: Weight 1: 100 W per actuator (the energy term's reference power) costs one unit, as much as a comfort
-#: term at Sperling 2.5; measured, the active oracle draws about 80 W per actuator on class B at 80 km/h
-#: (about 0.8 a step) where it gains about 12 a step of comfort over passive (docs/active.md).
+#: term at Sperling 2.5; measured on MonorailTrainActive-v1, the active oracle's 69 W per actuator cost
+#: 0.69 a step where it gains 8.4 a step of comfort over the passive twin (docs/active.md).
 ACTUATOR_POWER_WEIGHT = 1.0
 ACTIVE_KWARGS: dict[str, Any] = {**V1_KWARGS, "action_mode": "active",
                                  "actuator_power_weight": ACTUATOR_POWER_WEIGHT}

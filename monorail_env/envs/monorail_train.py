@@ -313,6 +313,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``comfort_baseline="passive_twin"``, ``comfort_weight_lateral=4``, every ``observe_*`` channel
     but speed on and class B beams (the curve stays on class A).
 
+    The fully active ids (``MonorailTrainActive-v1``, ``MonorailCurveActive-v1``; issue 29 §2,
+    docs/active.md) are MonorailTrain-v1 and MonorailCurve-v1 with ``action_mode="active"`` (a force
+    actuator beside each controlled damper) and ``actuator_power_weight=1``.
+
     ## Version History
     * v1 (0.2.0): made for learning (docs/learning.md has the measurements behind each change). The
       action is a force added to the passive damper's (passive_offset), so action 0 is the passive
