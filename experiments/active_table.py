@@ -54,7 +54,7 @@ def ride(controller: str, env_id: str, seeds: tuple[int, ...], duration_s: float
         power, steps = 0.0, 0
         while True:
             obs, _, terminated, truncated, info = env.step(zero if policy is None else policy.predict(obs)[0])
-            power += info.get("actuator_electric_power", 0.0)
+            power += float(np.sum(info.get("actuator_electric_power", 0.0)))
             steps += 1
             if terminated or truncated:
                 break

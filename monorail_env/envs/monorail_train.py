@@ -154,7 +154,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       to the force limit, lagged first order (10 Hz), and faded out where it would push the stroke
       past its limit (3 cm lateral, 4 cm vertical). Action 0 is the passive damper.
       ``info["actuator_force"]`` (N) and ``info["actuator_electric_power"]`` (W, the step's mean; one
-      efficiency, 0.8, for motoring and regeneration) report it.
+      efficiency, 0.8, for motoring and regeneration) report it per controlled damper.
     * ``action_mode="passive"``: the baseline; actions are validated and ignored, and every damper
       is the passive hydraulic damper (same reward and summary, for comparison).
 
@@ -222,7 +222,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * ``reward_energy = -energy_weight * sum(P) / (n_controlled * 100 W)``: the dissipated power of
       the controlled dampers at the end of the step (default weight 0). In ``action_mode="active"`` it
       also holds ``-actuator_power_weight * sum(P_e) / (n_controlled * 100 W)``, the actuators' net
-      electrical power (drawn less regenerated, mean over the step; ``info["actuator_electric_power"]``).
+      electrical power (drawn less regenerated, mean over the step; ``info["actuator_electric_power"]``,
+      per actuator).
     * ``reward_termination = -termination_penalty * steps_left`` on a terminating step, else 0, so
       that ending the episode early never pays (a passive class-A step costs about 1.2).
 
@@ -454,7 +455,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._twin: TrainSimulator | None = None
         #: the action whose step a vector env has begun and stepped (``step`` then only ends it)
         self._physics_ahead: Any = None
-        self._actuator_energy_J = 0.0  # issue 29 §2: the actuators' electrical energy before a step (J)
+        self._actuator_energy_J = np.zeros(0)  # issue 29 §2: the actuators' electrical energy before a step (J)
         self._noise_std_pair = observation.noise_pair("sensor_noise_std", sensor_noise_std)
         self._bias_std_pair = observation.noise_pair("sensor_bias_std", sensor_bias_std)
 
@@ -784,7 +785,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             command = to_command(a, self._force_scale_N, self._max_current_A)
             sim.damper_command[self._ctrl_idx] = command
         if mode == "active":  # issue 29 §2: the actuators' electrical energy before the step
-            self._actuator_energy_J = float(sim.actuator_electric_energy_J[self._ctrl_idx].sum())
+            self._actuator_energy_J = sim.actuator_electric_energy_J[self._ctrl_idx]  # a copy (fancy index)
         self._step_count += 1
         self._pending = (mode, command, None)
 
@@ -856,9 +857,10 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         terminated = "termination_reason" in ends
         truncated = "truncation_reason" in ends
         d2_worst = float(self._d2_b[worst_bogie])
-        # issue 29 §2: the actuators' mean electrical power over the step (W), active mode only
-        actuator_W = ((float(sim.actuator_electric_energy_J[self._ctrl_idx].sum()) - self._actuator_energy_J)
-                      / self.dt if mode == "active" else None)
+        # issue 29 §2: each actuator's mean electrical power over the step (W), and their sum; active mode only
+        actuator_each_W = ((sim.actuator_electric_energy_J[self._ctrl_idx] - self._actuator_energy_J) / self.dt
+                           if mode == "active" else None)
+        actuator_W = None if actuator_each_W is None else float(actuator_each_W.sum())
         reward, terms = train_reward(self, sum_vertical, sum_lateral, mean_square.shape[0] * mean_square.shape[1],
                                      d2_worst, d2_twin_worst, power_sum, len(self._ctrl_idx),
                                      termination_term(self.termination_penalty, terminated, steps_left), actuator_W)
@@ -880,9 +882,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             info[spec.info_key] = command.copy()
         if spec.reports_current:
             info["damper_current"] = sim.damper_current_A[self._ctrl_idx]
-        if actuator_W is not None:  # issue 29 §2
+        if actuator_each_W is not None:  # issue 29 §2
             info["actuator_force"] = sim.actuator_force_N[self._ctrl_idx]
-            info["actuator_electric_power"] = actuator_W
+            info["actuator_electric_power"] = actuator_each_W
         if terminated or truncated:
             info["episode_summary"] = self._episode_summary()
             self._ended = ends.get("termination_reason") or ends.get("truncation_reason")

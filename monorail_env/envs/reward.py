@@ -180,7 +180,12 @@ def car_reward_terms(weights: RewardWeights, info: Mapping[str, Any], point_powe
     d2_twin = np.asarray(info["baseline_d2"], dtype=float) if weights.d2_excess_weight > 0.0 else None
     power = np.asarray(info["damper_power"], dtype=float)  # the controlled dampers, car by car
     power = power.reshape(mean_square.shape[0], len(power) // mean_square.shape[0])
-    return reward_terms(weights, vertical, lateral, d2, d2_twin, power.sum(axis=1), power.shape[1], termination)
+    terms = reward_terms(weights, vertical, lateral, d2, d2_twin, power.sum(axis=1), power.shape[1], termination)
+    if "actuator_electric_power" in info:  # issue 29 §2: each car's actuators, as train_reward's term
+        actuator = np.asarray(info["actuator_electric_power"], dtype=float).reshape(power.shape)
+        terms["reward_energy"] = terms["reward_energy"] - weights.actuator_power_weight * actuator.sum(axis=1) / (
+            power.shape[1] * REFERENCE_DAMPER_POWER_W)
+    return terms
 
 
 __all__ = ["MAX_D2_EXCESS_POWER", "REFERENCE_DAMPER_POWER_W", "REFERENCE_SPERLING", "REFERENCE_WEIGHTED_MEAN_SQUARE",

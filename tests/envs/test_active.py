@@ -36,7 +36,7 @@ def test_action_zero_rides_as_the_passive_dampers_bit_for_bit():
     for a, p in zip(obs_a, obs_p, strict=True):
         np.testing.assert_array_equal(a, p)
     assert info_a["episode_summary"] == info_p["episode_summary"]
-    assert info_a["actuator_electric_power"] == 0.0 and not np.any(info_a["actuator_force"])
+    assert not np.any(info_a["actuator_electric_power"]) and not np.any(info_a["actuator_force"])
 
 
 def test_the_action_is_the_actuators_force_and_the_reward_holds_its_power():
@@ -56,11 +56,12 @@ def test_the_action_is_the_actuators_force_and_the_reward_holds_its_power():
     moved = 0.0
     for _ in range(20):
         action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
-        before = sim.actuator_electric_energy_J[ctrl].sum()
+        before = sim.actuator_electric_energy_J[ctrl].copy()
         _, reward, _, _, info = env.step(action)
         np.testing.assert_allclose(info["commanded_actuator_force"], action * limit, rtol=1e-6)
-        mean_W = (sim.actuator_electric_energy_J[ctrl].sum() - before) / env.dt
-        assert info["actuator_electric_power"] == pytest.approx(mean_W, rel=1e-12, abs=1e-9)
+        each_W = (sim.actuator_electric_energy_J[ctrl] - before) / env.dt
+        np.testing.assert_allclose(info["actuator_electric_power"], each_W, rtol=1e-12, atol=1e-9)
+        mean_W = float(np.sum(each_W))
         assert info["reward_energy"] == pytest.approx(-weight * mean_W / (len(ctrl) * 100.0), rel=1e-12, abs=1e-15)
         assert reward == math.fsum(info[k] for k in ("reward_comfort_vertical", "reward_comfort_lateral",
                                                      "reward_d2", "reward_energy", "reward_termination"))
@@ -79,6 +80,21 @@ def test_the_active_ids_are_the_v1_scenarios_with_the_actuators_and_the_semi_act
     env.reset(seed=1)
     _, _, _, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
     assert not any(k.startswith("actuator") for k in info)
+
+
+def test_each_cars_actuator_power_term_averages_to_the_trains():
+    """The per-car views' energy terms (reward.car_reward_terms) split the actuators' power by car; their
+    mean is the train's term."""
+    from monorail_env.envs.reward import car_reward_terms
+
+    env = make("MonorailTrainActive-v1", n_cars=2, episode_duration=0.1, energy_weight=0.3)
+    env.reset(seed=2)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        _, _, _, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        cars = car_reward_terms(env, info)
+        assert np.any(info["actuator_electric_power"])
+        np.testing.assert_allclose(cars["reward_energy"].mean(), info["reward_energy"], rtol=1e-12, atol=1e-15)
 
 
 def test_a_bad_power_weight_is_refused_naming_it():
