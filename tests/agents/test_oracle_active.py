@@ -49,3 +49,14 @@ def test_the_controllers_name_their_action_modes():
     assert fixed.env_kwargs_for("skyhook")["action_mode"] == "force"
     assert fixed.env_kwargs_for(fixed.ORACLE)["action_mode"] == "passive_offset"
     assert fixed.is_fixed(fixed.ACTIVE_ORACLE) and fixed.is_fixed("skyhook_active@true")
+
+
+def test_the_active_oracle_is_an_evaluation_row_on_straights_only():
+    import math
+
+    from monorail_env.agents.evaluate import Scenario, run_env_id, run_episode
+
+    row = run_episode(fixed.ACTIVE_ORACLE, Scenario("MonorailSingleCar-v1", 80.0, "B", "AW0"), 11, 1.0)["rows"][0]
+    assert not row["terminated"] and math.isfinite(row["sperling_lateral"])
+    env_id, why = run_env_id(fixed.ACTIVE_ORACLE, Scenario("MonorailCurve-v1", 36.0, "A", "AW0"))
+    assert env_id is None and "straight" in why
