@@ -31,6 +31,15 @@ LAW = "modal_skyhook"
 ORACLE = "lqr_oracle"
 #: The fixed controllers each curve is paired with, and how their lines are drawn.
 REFERENCES = {LAW: ("modal skyhook (tuned law)", "--"), ORACLE: ("LQR oracle (exact state)", ":")}
+#: A run's env kwargs that choose its validation beams and windows (passive and the law ride the same).
+BEAM_KWARGS = ("controlled_dampers", "track_classes", "load_cases", "route", "route_seed", "line", "n_cars")
+
+
+def references(env_id: str) -> tuple[str, ...]:
+    """The fixed controllers beside a curve: the law, and the oracle where it can be linearised (not a line)."""
+    from monorail_env.agents.evaluate import is_line
+
+    return tuple(c for c in REFERENCES if not (c == ORACLE and is_line(env_id)))
 
 
 def _curve(folder: Path) -> tuple[pd.DataFrame, int, dict]:
@@ -51,21 +60,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--group", action="append", required=True, help="NAME=run_folder[,run_folder...]")
     parser.add_argument("--out", default="docs/learning/curves")
     args = parser.parse_args(argv)
-    rows, refs = [], {}
+    rows, refs, env_ids = [], {}, set()
     for spec in args.group:
         name, _, folders = spec.partition("=")
         for folder in (Path(f) for f in folders.split(",") if f):
             curve, seed, record = _curve(folder)
             n_ep = int(curve.groupby("timesteps").size().iloc[0])
-            env_kwargs = {k: v for k, v in record.get("env_kwargs", {}).items() if k == "controlled_dampers"}
-            for ctrl in ("passive", *REFERENCES):
-                key = (ctrl, seed, n_ep)
+            env_id = record.get("env_id", "MonorailTrain-v1")
+            env_ids.add(env_id)
+            # what sets the beams and windows the run was validated on (not its observations or reward)
+            env_kwargs = {k: v for k, v in record.get("env_kwargs", {}).items() if k in BEAM_KWARGS}
+            for ctrl in ("passive", *references(env_id)):
+                key = (ctrl, env_id, seed, n_ep, json.dumps(env_kwargs, sort_keys=True))
                 if key not in refs:
-                    refs[key] = held_out_reference(ctrl, seed, n_ep, env_kwargs=env_kwargs)
-            ref = refs[("passive", seed, n_ep)]
+                    refs[key] = held_out_reference(ctrl, seed, n_ep, env_id=env_id, env_kwargs=env_kwargs)
+            ref_of = {ctrl: refs[(ctrl, env_id, seed, n_ep, json.dumps(env_kwargs, sort_keys=True))]
+                      for ctrl in ("passive", *references(env_id))}
+            ref = ref_of["passive"]
             paired = {}
-            for ctrl in REFERENCES:
-                other = refs[(ctrl, seed, n_ep)]
+            for ctrl in references(env_id):
+                other = ref_of[ctrl]
                 paired[f"{ctrl}_d_lateral_pct"] = 100 * (other["sperling_lateral"] / ref["sperling_lateral"] - 1)
                 paired[f"{ctrl}_d_vertical_pct"] = 100 * (other["sperling_vertical"] / ref["sperling_vertical"] - 1)
             g = curve.groupby("timesteps").agg(sperling_lateral=("sperling_lateral", "mean"),
@@ -85,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
                                         d_vertical_pct=("d_vertical_pct", "mean"),
                                         d2_max=("d2_max", "max"), passive_d2_max=("passive_d2_max", "max"),
                                         **{f"{c}_d_{d}_pct": (f"{c}_d_{d}_pct", "mean") for c in REFERENCES
-                                           for d in ("lateral", "vertical")}).reset_index()
+                                           for d in ("lateral", "vertical")
+                                           if f"{c}_d_{d}_pct" in last.columns}).reset_index()
 
     plt = pyplot()  # None without matplotlib (the plot extra): no figure
     if plt is not None:
@@ -99,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         for ax, direction in ((axs[0], "lateral"), (axs[1], "vertical")):
             ax.axhline(0.0, color="k", lw=0.8, label="passive")
             for ctrl, (label, style) in REFERENCES.items():
+                if f"{ctrl}_d_{direction}_pct" not in df.columns:
+                    continue
                 ax.axhline(df[f"{ctrl}_d_{direction}_pct"].mean(), color="k", ls=style, lw=1.0, label=label)
             ax.set_ylabel(f"Δ {direction} W vs passive (%)")
         axs[2].axhline(0.0, color="k", lw=0.8, label="passive")
@@ -107,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
             ax.set_xlabel("env steps (train steps)")
             ax.grid(alpha=0.3)
         axs[0].legend(fontsize=8)
-        fig.suptitle("MonorailTrain-v1, 80 km/h, class B, AW0: held-out beams, paired with passive")
+        where = ("80 km/h, class B, AW0" if env_ids == {"MonorailTrain-v1"} else
+                 "windows of generated routes" if all(i.startswith("MonorailLine") for i in env_ids) else "")
+        fig.suptitle(f"{', '.join(sorted(env_ids))}, {where}: the runs' validation beams, paired with passive")
         fig.tight_layout()
     out = Path(args.out)
     with staged_outputs(out) as stage:
