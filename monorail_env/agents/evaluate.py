@@ -399,18 +399,21 @@ def one_torch_thread() -> Iterator[None]:
 
 
 def run_episode(controller: str, scenario: Scenario, seed: int, duration_s: float,
-                record_psd: bool = False, gains: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
+                record_psd: bool = False, gains: dict[str, dict[str, float]] | None = None,
+                env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One episode of ``controller`` on ``scenario`` (any registered id; a policy runs it in its own
     env version, ``run_env_id``); per-car rows (``env_id`` the id run, ``grid_env_id`` the
     scenario's) plus, optionally, the floor-centre accelerations for PSDs. ``gains`` overrides a
     classical law's gains file (the tuner's candidates). A policy outside its training conditions
-    warns (``OutOfTrainingConditionsWarning``); its torch runs on one thread meanwhile."""
+    warns (``OutOfTrainingConditionsWarning``); its torch runs on one thread meanwhile.
+    ``env_kwargs`` adds env settings the scenario does not name (e.g. ``wind``), over the
+    controller's own; the scenario's speed, class, load and track stay the scenario's."""
     with one_torch_thread() if _policy_kind(controller) else contextlib.nullcontext():
-        return _run_episode(controller, scenario, seed, duration_s, record_psd, gains)
+        return _run_episode(controller, scenario, seed, duration_s, record_psd, gains, env_kwargs)
 
 
 def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: float, record_psd: bool,
-                 gains: dict[str, dict[str, float]] | None) -> dict[str, Any]:
+                 gains: dict[str, dict[str, float]] | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     import gymnasium as gym
 
     import monorail_env  # noqa: F401
@@ -418,6 +421,10 @@ def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: flo
     from . import fixed
 
     env_id, kwargs = _env_kwargs(controller, scenario, duration_s)
+    owned = sorted(set(extra or {}) & {"speed_kmh", "track_class", "load_case", "track", "episode_duration"})
+    if owned:
+        raise ValueError(f"env_kwargs: {owned[0]!r} is the scenario's (Scenario and duration_s set it)")
+    kwargs.update(extra or {})
     spec: Any = f"monorail_env:{env_id}"
     if _line_policy_off_line(controller, env_id):
         spec = dataclasses.replace(gym.spec(env_id), entry_point=TRACK_PREVIEW_ENTRY_POINT)

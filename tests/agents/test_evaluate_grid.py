@@ -168,7 +168,7 @@ def test_a_worker_job_runs_a_policy_on_one_torch_thread_and_leaves_the_grid_warn
 
     seen = []
 
-    def fake(controller, scenario, seed, duration_s, record_psd, gains):
+    def fake(controller, scenario, seed, duration_s, record_psd, gains, env_kwargs=None):
         seen.append(torch.get_num_threads())
         warnings.warn("outside", OutOfTrainingConditionsWarning, stacklevel=2)
         return {"rows": []}
