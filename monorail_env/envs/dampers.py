@@ -52,7 +52,7 @@ class DamperSelection:
     max_current_A: np.ndarray
 
 
-def select_dampers(sim: TrainSimulator, controlled: str | tuple[str, ...], mode: str) -> DamperSelection:
+def select_dampers(sim: TrainSimulator, controlled: str | Sequence[str], mode: str) -> DamperSelection:
     """The dampers ``controlled`` names (``checked_controlled_dampers``' value) on ``sim``, put in
     action mode ``mode``; every other damper passive, and every damper at its rest command. Only the
     bogies' secondary dampers can be controlled (the inter-car dampers stay passive)."""

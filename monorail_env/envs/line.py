@@ -47,6 +47,7 @@ from ..track.route import DEFAULT_LINE, Line, Route, SpeedProfile, load_line
 from ..vehicle.layout import build_layout
 from .monorail_train import MonorailTrainEnv
 from .route_observations import PREVIEW_AT, PREVIEW_DISTANCES_M, RouteObservations
+from .settings import EnvSettings
 
 __all__ = ["PREVIEW_AT", "PREVIEW_DISTANCES_M", "MonorailLineEnv", "make_line_vector_env"]
 
@@ -253,7 +254,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
             return ()
         return (*self._route_key(), self._window_start_m)
 
-    def _apply_config(self, cfg: dict[str, Any]) -> None:
+    def _apply_config(self, cfg: EnvSettings) -> None:
         """The base's, with the train and the twin kept (``_reuse_simulators``): moved first to the
         episode's route and window (the model and its tables depend on neither), and where the base
         builds new ones (another load case) kept aside, to be handed back by ``_new_simulator``."""
@@ -305,7 +306,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         sim.set_scenario(scenario)
         return sim
 
-    def _scenario(self, cfg: dict[str, Any]) -> ScenarioConfig:
+    def _scenario(self, cfg: EnvSettings) -> ScenarioConfig:
         return dataclasses.replace(super()._scenario(cfg), start_position_m=self._window_start_m)
 
     def _settling_speed_reference(self, sim: TrainSimulator) -> Any:
@@ -355,7 +356,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         rng = self.np_random
         lk = self._line_kwargs
-        cfg = {**self._config, **base_opts}
+        cfg = {**self.config, **base_opts}
         n_cars = int(cfg["n_cars"])
         try:
             if lk["route"] == "reference":

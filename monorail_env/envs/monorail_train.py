@@ -18,7 +18,7 @@ import math
 import os
 import textwrap
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, Generic, TypeVar, overload
 
 import gymnasium as gym
 import mujoco
@@ -26,28 +26,24 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from ..aero.wind import WindConfig, parse_wind
-from ..config import ISO_CLASSES, LOAD_CASES, ConfigError, ScenarioConfig, load_scenario, load_vehicle, read_config
-from ..config.schema import DEFAULT_VEHICLE, MAX_CARS, SERVICE_MAX_SPEED_KMH
-from ..config.schema import MAX_SIM_DT_S as SCHEMA_MAX_SIM_DT_S
-from ..config.validation import number
-from ..metrics.safety import OVERTURNING_LIMIT
+from ..aero.wind import WindConfig
+from ..config import ConfigError, ScenarioConfig, load_vehicle
+from ..config.schema import DEFAULT_VEHICLE
 from ..metrics.sperling import sperling_from_weighted_rms
 from ..physics import compile_cache
-from ..physics.assembly import TYRE_SPIN_FORMULATIONS
 from ..physics.kernel import compute_forces
 from ..physics.readout import all_finite
 from ..physics.simulator import START_MARGIN_M, SimulationDiverged, TrainSimulator
 from ..sensors.accelerometers import POINTS
 from ..vehicle.layout import GRAVITY_MPS2
 from . import observation, twin
-from .action_modes import ACTION_MODES, MODE_BY_NAME
 from .action_modes import DAMPING_RATIO_MAX as DAMPING_RATIO_MAX  # re-exported
+from .action_modes import MODE_BY_NAME
 from .action_modes import damping_ratio as damping_ratio  # re-exported
 from .dampers import DAMPER_GROUPS as DAMPER_GROUPS  # re-exported
 from .dampers import REFERENCE_DAMPER_VELOCITY_MPS as REFERENCE_DAMPER_VELOCITY_MPS  # re-exported
-from .dampers import checked_controlled_dampers, select_dampers
-from .rendering import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, TrainRenderer, check_camera_name
+from .dampers import select_dampers
+from .rendering import TrainRenderer
 from .reward import MAX_D2_EXCESS_POWER as MAX_D2_EXCESS_POWER  # re-exported
 from .reward import REFERENCE_DAMPER_POWER_W as REFERENCE_DAMPER_POWER_W  # re-exported
 from .reward import REFERENCE_SPERLING as REFERENCE_SPERLING  # re-exported
@@ -57,42 +53,54 @@ from .reward import d2_cost as d2_cost  # re-exported
 from .reward import d2_excess as d2_excess  # re-exported
 from .reward import d2_penalty as d2_penalty  # re-exported
 from .reward import diverged_reward, termination_term, train_reward
-from .settings import RESET_OPTIONS, EnvSettings
+from .settings import COMFORT_BASELINES as COMFORT_BASELINES  # re-exported
+from .settings import INFO_LEVELS as INFO_LEVELS  # re-exported
+from .settings import MAX_SIM_DT_S as MAX_SIM_DT_S  # re-exported
+from .settings import RENDER_MODES, RESET_OPTIONS, EnvSettings
 from .step_statistics import bogie_safety, clip_finite_action, end_of_step
 from .threads import usable_cores
 from .twin import TWIN_THREAD_MIN_CARS as TWIN_THREAD_MIN_CARS  # re-exported
 
-#: Largest physics step the env accepts (s): the scenario schema's limit (the four-car model
-#: diverges at 1.5 ms, measured; 1.25 ms is the largest step the fast variant uses).
-MAX_SIM_DT_S = SCHEMA_MAX_SIM_DT_S
 #: ``reward.REFERENCE_WEIGHTED_MEAN_SQUARE`` (m^2/s^4) by its earlier name ("ms": mean square).
 REFERENCE_WEIGHTED_MS = REFERENCE_WEIGHTED_MEAN_SQUARE
-#: What the comfort reward is measured against: nothing (the absolute weighted mean square), or a
-#: passive twin: the same train with passive dampers on the same beam, stepped alongside.
-COMFORT_BASELINES = ("none", "passive_twin")
-#: What ``info_level`` may be (see the class docstring's Episode End).
-INFO_LEVELS = ("full", "minimal")
+T = TypeVar("T")
 # What _step_begin leaves for _step_physics and _step_end: (action mode, damper command, divergence)
 _PendingStep = tuple[str, np.ndarray | None, SimulationDiverged | None]
 
 
-def _weight(name: str, value: Any) -> float:
-    return number(name, value, lo=0.0)
-
-
-def _read_track(track: str | os.PathLike[str]) -> dict[str, Any]:
-    """Track keys from ``configs/track/<name>.yaml`` or a YAML path (as the scenario loader reads them)."""
-    try:
-        return read_config("track", track, "track")
-    except ConfigError as exc:
-        raise ValueError(str(exc)) from None
-
-
-def _settling_diverged(cfg: Mapping[str, Any], exc: Exception) -> SimulationDiverged:
+def _settling_diverged(settings: EnvSettings, exc: Exception) -> SimulationDiverged:
     return SimulationDiverged(
-        f"the train diverged while settling into equilibrium (sim_dt = {cfg['sim_dt']} s, speed_kmh = "
-        f"{cfg['speed_kmh']}, track_class = {cfg['track_class']!r}): {exc}"
+        f"the train diverged while settling into equilibrium (sim_dt = {settings.sim_dt} s, speed_kmh = "
+        f"{settings.speed_kmh}, track_class = {settings.track_class!r}): {exc}"
     )
+
+
+class Setting(Generic[T]):
+    """An env attribute that reads its setting of the same name off ``env.settings`` (the one place
+    the settings live); ``settable``: assigning it replaces the settings with that value, checked."""
+
+    def __init__(self, *, settable: bool = False) -> None:
+        self.settable = settable
+        self.name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, env: None, owner: type) -> Setting[T]: ...
+    @overload
+    def __get__(self, env: object, owner: type) -> T: ...
+    def __get__(self, env: object | None, owner: type) -> Setting[T] | T:
+        if env is None:
+            return self
+        value: T = getattr(env.settings, self.name)  # type: ignore[attr-defined]
+        return value
+
+    def __set__(self, env: Any, value: T) -> None:
+        if not self.settable:
+            raise AttributeError(f"{self.name} is a setting of the env: read-only (reset(options=...) changes the "
+                                 f"reset options {list(RESET_OPTIONS)}, a new env any other)")
+        env.settings = dataclasses.replace(env.settings, **{self.name: value})
 
 
 class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
@@ -350,7 +358,39 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       episode's end raises until reset(); non-real actions are refused.)
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 100}
+
+    # The settings other modules read off the env, each ``self.settings``' value; the reward's
+    # weights may be changed between steps (``reward.RewardWeights``), the rest only through reset
+    # options or a new env.
+    render_mode = Setting[str | None]()
+    width = Setting[int]()
+    height = Setting[int]()
+    camera_name = Setting[str]()
+    comfort_weight_vertical = Setting[float](settable=True)
+    comfort_weight_lateral = Setting[float](settable=True)
+    d2_weight = Setting[float](settable=True)
+    d2_threshold = Setting[float](settable=True)
+    d2_excess_weight = Setting[float](settable=True)
+    d2_excess_power = Setting[float](settable=True)
+    energy_weight = Setting[float](settable=True)
+    actuator_power_weight = Setting[float](settable=True)
+    termination_penalty = Setting[float]()
+    terminate_on_liftoff = Setting[bool]()
+    observe_damper_state = Setting[bool]()
+    observe_previous_action = Setting[bool]()
+    observe_speed = Setting[bool]()
+    observe_velocity_estimate = Setting[bool]()
+    observe_angular_velocity = Setting[bool]()
+    observe_stabilizing_imbalance = Setting[bool]()
+    comfort_baseline = Setting[str]()
+    info_level = Setting[str]()
+    #: Whether ``step`` runs the passive twin's physics on a thread of its own beside the train's
+    #: (MuJoCo and the force kernel hold no GIL), the same numbers bit for bit; None: where this
+    #: process has two cores or more and the train at least TWIN_THREAD_MIN_CARS cars. Vector envs that
+    #: step their envs on threads of their own (``envs.vector.TrainStepper``) turn it off when
+    #: they have two threads or more.
+    twin_thread = Setting[bool | None]()
 
     def __init__(
         self,
@@ -396,167 +436,55 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         height: int = 360,
         camera_name: str | None = None,
     ) -> None:
-        # the explicit signature above is the user's; EnvSettings declares the same kwargs once (tested)
+        # the explicit signature above is the user's; EnvSettings declares the same kwargs once (tested),
+        # checks them and maps them onto the scenario: the env reads its settings there
         self.settings = EnvSettings.from_kwargs(locals())
         EzPickle.__init__(self, **self.settings.kwargs())
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode = {render_mode!r}: allowed values are None, "
-                             f"{self.metadata['render_modes']}")
-        self.render_mode = render_mode
-        self.width = int(number("width", width, 1, MAX_RENDER_WIDTH, unit="pixels"))
-        self.height = int(number("height", height, 1, MAX_RENDER_HEIGHT, unit="pixels"))
-        self.camera_name = check_camera_name(camera_name)
-        self.comfort_weight_vertical = _weight("comfort_weight_vertical", comfort_weight_vertical)
-        self.comfort_weight_lateral = _weight("comfort_weight_lateral", comfort_weight_lateral)
-        self.d2_weight = _weight("d2_weight", d2_weight)
-        self.d2_threshold = number("d2_threshold", d2_threshold, 0.0, OVERTURNING_LIMIT)
-        if not self.d2_threshold < OVERTURNING_LIMIT:
-            raise ValueError(f"d2_threshold = {d2_threshold!r}: must be below the D2 limit {OVERTURNING_LIMIT}")
-        self.d2_excess_weight = _weight("d2_excess_weight", d2_excess_weight)
-        if self.d2_excess_weight > 0.0 and comfort_baseline != "passive_twin":
-            raise ValueError(f"d2_excess_weight = {d2_excess_weight!r}: needs comfort_baseline='passive_twin' (the "
-                             f"twin's D2 is the reference), got comfort_baseline = {comfort_baseline!r}")
-        self.d2_excess_power = number("d2_excess_power", d2_excess_power, 1.0, MAX_D2_EXCESS_POWER)
-        self.energy_weight = _weight("energy_weight", energy_weight)
-        self.actuator_power_weight = _weight("actuator_power_weight", actuator_power_weight)  # issue 29 §2
-        self.termination_penalty = _weight("termination_penalty", termination_penalty)
-        for name, flag in (("terminate_on_liftoff", terminate_on_liftoff), ("observe_damper_state",
-                           observe_damper_state), ("observe_previous_action", observe_previous_action),
-                           ("observe_speed", observe_speed),
-                           ("observe_velocity_estimate", observe_velocity_estimate),
-                           ("observe_angular_velocity", observe_angular_velocity),
-                           ("observe_stabilizing_imbalance", observe_stabilizing_imbalance)):
-            if not isinstance(flag, bool | np.bool_):
-                raise ValueError(f"{name} = {flag!r}: expected True or False")
-        self.terminate_on_liftoff = bool(terminate_on_liftoff)
-        self.observe_damper_state = bool(observe_damper_state)
-        self.observe_previous_action = bool(observe_previous_action)
-        self.observe_speed = bool(observe_speed)
-        self.observe_velocity_estimate = bool(observe_velocity_estimate)
-        self.observe_angular_velocity = bool(observe_angular_velocity)
-        self.observe_stabilizing_imbalance = bool(observe_stabilizing_imbalance)
-        if comfort_baseline not in COMFORT_BASELINES:
-            raise ValueError(f"comfort_baseline = {comfort_baseline!r}: allowed values are {list(COMFORT_BASELINES)}")
-        self.comfort_baseline = comfort_baseline
-        if info_level not in INFO_LEVELS:
-            raise ValueError(f"info_level = {info_level!r}: allowed values are {list(INFO_LEVELS)}")
-        self.info_level = info_level
-        if twin_thread is not None and not isinstance(twin_thread, bool | np.bool_):
-            raise ValueError(f"twin_thread = {twin_thread!r}: expected True, False or None (on with two cores "
-                             "and two cars or more)")
-        #: Whether ``step`` runs the passive twin's physics on a thread of its own beside the train's
-        #: (MuJoCo and the force kernel hold no GIL), the same numbers bit for bit; None: where this
-        #: process has two cores or more and the train at least TWIN_THREAD_MIN_CARS cars. Vector envs that
-        #: step their envs on threads of their own (``envs.vector.TrainStepper``) turn it off when
-        #: they have two threads or more.
-        self.twin_thread = None if twin_thread is None else bool(twin_thread)
         self._cores = usable_cores()
         self._twin_thread = twin.TwinThread()  # its worker is started on the first threaded step
         self._twin: TrainSimulator | None = None
         #: the action whose step a vector env has begun and stepped (``step`` then only ends it)
         self._physics_ahead: Any = None
         self._actuator_energy_J = np.zeros(0)  # issue 29 §2: the actuators' electrical energy before a step (J)
-        self._noise_std_pair = observation.noise_pair("sensor_noise_std", sensor_noise_std)
-        self._bias_std_pair = observation.noise_pair("sensor_bias_std", sensor_bias_std)
 
         self._sim: TrainSimulator | None = None
         self._sim_key: tuple | None = None
         self._renderer: TrainRenderer | None = None
         self._track_cache: dict[str, dict[str, Any]] = {}
-        self._config: dict[str, Any] = {}
         self._diverged = False
-        cfg = self._validated(self.settings.scenario())
         #: whether this env's first step ends the first compile's note (numba compiles the step's helpers then)
         self._compile_note_open = compile_cache.begin_first_compile(compute_forces)
-        self._apply_config(cfg)
+        self._apply_config(self.settings)
         self._reset_episode_state()
 
     # ------------------------------------------------------------------ configuration
-    def _validated(self, cfg: dict[str, Any]) -> dict[str, Any]:
-        """Checked, normalised settings; every error names the kwarg, its value and what is allowed."""
-        out = dict(cfg)
-        n = cfg["n_cars"]
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= int(n) <= MAX_CARS:
-            raise ValueError(f"n_cars = {n!r}: must be an integer in 1..{MAX_CARS}")
-        out["n_cars"] = int(n)
-        # the service maximum; scenario files may go to SCENARIO_MAX_SPEED_KMH for stress tests
-        out["speed_kmh"] = number("speed_kmh", cfg["speed_kmh"], 0.0, SERVICE_MAX_SPEED_KMH, unit="km/h")
-        tc = cfg["track_class"]
-        if tc is not None and tc not in ISO_CLASSES:
-            raise ValueError(f"track_class = {tc!r}: allowed values are {list(ISO_CLASSES)} or None (smooth beam)")
-        if cfg["load_case"] not in LOAD_CASES:
-            raise ValueError(f"load_case = {cfg['load_case']!r}: allowed values are {list(LOAD_CASES)}")
-        sim_dt = number("sim_dt", cfg["sim_dt"], 0.0, MAX_SIM_DT_S, lo_open=True, unit="s")
-        ctrl_dt = number("ctrl_dt", cfg["ctrl_dt"], sim_dt, 1.0, unit="s (at least sim_dt)")
-        ratio = ctrl_dt / sim_dt
-        if abs(ratio - round(ratio)) > 1e-6 * ratio:
-            raise ValueError(f"ctrl_dt = {cfg['ctrl_dt']!r}: must be a whole number of physics steps "
-                             f"(sim_dt = {sim_dt!r} s gives {ratio:.6g})")
-        out["sim_dt"], out["ctrl_dt"] = sim_dt, ctrl_dt
-        if cfg["tyre_spin"] not in TYRE_SPIN_FORMULATIONS:
-            raise ValueError(f"tyre_spin = {cfg['tyre_spin']!r}: allowed values are {list(TYRE_SPIN_FORMULATIONS)}")
-        duration = number("episode_duration", cfg["episode_duration"], ctrl_dt, 1.0e5, unit="s (at least ctrl_dt)")
-        out["episode_duration"] = duration
-        if cfg["action_mode"] not in ACTION_MODES:
-            raise ValueError(f"action_mode = {cfg['action_mode']!r}: allowed values are {list(ACTION_MODES)}")
-        out["controlled_dampers"] = checked_controlled_dampers(cfg["controlled_dampers"])
-        seed = cfg["irregularity_seed"]
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0):
-            raise ValueError(f"irregularity_seed = {seed!r}: must be None or an integer >= 0")
-        if not isinstance(cfg["vehicle"], str | os.PathLike):
-            raise ValueError(f"vehicle = {cfg['vehicle']!r}: expected the name of a shipped vehicle file "
-                             f"(e.g. {DEFAULT_VEHICLE!r}) or a .yaml path")
-        out["vehicle"] = os.fspath(cfg["vehicle"])
-        for key in ("irregularity", "vehicle_overrides"):
-            if cfg[key] is not None and not isinstance(cfg[key], Mapping):
-                raise ValueError(f"{key} = {cfg[key]!r}: expected None or a mapping of config keys")
-        out["wind"] = parse_wind(cfg["wind"], "wind")  # a ConfigError (a ValueError) names the bad key
-        track = cfg["track"]
-        if not isinstance(track, str | os.PathLike):  # a mapping of track keys goes in a track or scenario file
-            raise ValueError(f"track = {track!r} (of type {type(track).__name__}): expected the name of a file in "
-                             "configs/track/ (e.g. 'straight_3km') or the path of a track .yaml file")
-        key = os.fspath(track)
-        if key not in self._track_cache:
-            self._track_cache[key] = _read_track(track)
-        return out
+    def _scenario(self, settings: EnvSettings) -> ScenarioConfig:
+        """``settings.scenario()`` on the track's keys, read once per track file and env."""
+        track = os.fspath(settings.track)  # a string already (EnvSettings)
+        if track not in self._track_cache:
+            self._track_cache[track] = settings.read_track()
+        return settings.scenario(self._track_cache[track])
 
-    def _scenario(self, cfg: dict[str, Any]) -> ScenarioConfig:
-        irregularity: dict[str, Any] = (
-            {"psd": "none"} if cfg["track_class"] is None else {"psd": "iso8608", "track_class": cfg["track_class"]}
-        )
-        if cfg["irregularity"]:
-            irregularity.update(cfg["irregularity"])
-        overrides = {
-            "n_cars": cfg["n_cars"], "speed_kmh": cfg["speed_kmh"], "load_case": cfg["load_case"],
-            "sim_dt_s": cfg["sim_dt"], "duration_s": cfg["episode_duration"],
-            "record_rate_hz": 1.0 / cfg["sim_dt"], "seed": 0,
-            "track": self._track_cache[os.fspath(cfg["track"])], "irregularity": irregularity,
-            "vehicle": cfg["vehicle"], "tyre_spin": cfg["tyre_spin"],
-        }
-        try:
-            return load_scenario(None, overrides=overrides)
-        except ConfigError as exc:
-            raise ValueError(f"invalid environment settings: {exc}") from exc
-
-    def _apply_config(self, cfg: dict[str, Any]) -> None:
-        """Build (or reuse) the simulator for ``cfg`` and set up the spaces and index tables."""
+    def _apply_config(self, settings: EnvSettings) -> None:
+        """Build (or reuse) the simulator for ``settings`` and set up the spaces and index tables; the
+        env's settings are ``settings`` from here on."""
         self._end_args: tuple[tuple[Any, ...], tuple[Any, ...]] | None = None  # names arrays rebuilt here
+        cfg = settings
         scenario = self._scenario(cfg)
-        key = (cfg["n_cars"], cfg["load_case"], os.fspath(cfg["track"]), cfg["sim_dt"], cfg["tyre_spin"],
-               scenario.irregularity.sample_spacing_m, cfg["vehicle"], repr(cfg["vehicle_overrides"]),
-               self.render_mode is not None) + self._simulator_key_extra()
+        key = (cfg.n_cars, cfg.load_case, cfg.track, cfg.sim_dt, cfg.tyre_spin, scenario.irregularity.sample_spacing_m,
+               cfg.vehicle, repr(cfg.vehicle_overrides), cfg.render_mode is not None) + self._simulator_key_extra()
         if self._sim is None or key != self._sim_key:
             try:
-                vehicle = load_vehicle(cfg["vehicle"], overrides=cfg["vehicle_overrides"])
+                vehicle = load_vehicle(cfg.vehicle, overrides=cfg.vehicle_overrides)
             except ConfigError as exc:
-                raise ValueError(f"vehicle = {cfg['vehicle']!r}, vehicle_overrides = "
-                                 f"{cfg['vehicle_overrides']!r}: {exc}") from exc
+                raise ValueError(f"vehicle = {cfg.vehicle!r}, vehicle_overrides = "
+                                 f"{cfg.vehicle_overrides!r}: {exc}") from exc
             self._close_renderer()
             self._sim = None
             self._twin = None
             try:
-                self._sim = self._new_simulator(scenario, vehicle, self.render_mode is not None)
-                if self.comfort_baseline == "passive_twin":
+                self._sim = self._new_simulator(scenario, vehicle, cfg.render_mode is not None)
+                if cfg.comfort_baseline == "passive_twin":
                     self._twin = twin.build_twin(self._new_simulator, scenario, vehicle)
             except SimulationDiverged as exc:
                 raise _settling_diverged(cfg, exc) from exc
@@ -568,19 +496,19 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             self._require_sim().set_scenario(scenario)
             if self._twin is not None:
                 self._twin.set_scenario(scenario)
-        self._config = cfg
+        self.settings = cfg
         sim = self._require_sim()
         # the wind (or none) from the next reset on, the twin's too: the baseline rides the same gust
         for simulator in (sim, self._twin):
             if simulator is not None:
-                simulator.set_wind(cfg["wind"])
-        self.frame_skip = int(round(cfg["ctrl_dt"] / cfg["sim_dt"]))
+                simulator.set_wind(cfg.wind_config)
+        self.frame_skip = cfg.frame_skip
         self.dt = self.frame_skip * sim.sim_dt_s
         self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / self.dt))}
-        self._max_steps = max(1, int(math.floor(cfg["episode_duration"] / self.dt + 1e-9)))
+        self._max_steps = max(1, int(math.floor(cfg.episode_duration / self.dt + 1e-9)))
         head = sim.layout.cars[0]
         self._end_of_track_m = float(sim.alignment.length_m) - head.length_m / 2 - START_MARGIN_M
-        dampers = select_dampers(sim, cfg["controlled_dampers"], cfg["action_mode"])
+        dampers = select_dampers(sim, cfg.controlled_dampers, cfg.action_mode)
         self._ctrl_idx, self.action_names = dampers.indices, dampers.names
         self._force_scale_N, self._max_current_A = dampers.force_scale_N, dampers.max_current_A
         self._build_spaces()
@@ -632,7 +560,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._action = np.zeros(n_act)
-        self._sensor_noise = observation.SensorNoise(n_cars, self._noise_std_pair, self._bias_std_pair)
+        self._sensor_noise = observation.SensorNoise(n_cars, self.settings.noise_std_pair, self.settings.bias_std_pair)
 
     # ------------------------------------------------------------------ gymnasium properties
     @property
@@ -657,8 +585,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     @property
     def config(self) -> dict[str, Any]:
-        """The scenario settings in force (kwargs updated by reset options)."""
-        return dict(self._config)
+        """The scenario settings in force (kwargs updated by reset options), checked
+        (``EnvSettings.reset_options``)."""
+        return self.settings.reset_options()
 
     def _require_sim(self) -> TrainSimulator:
         if self._sim is None:
@@ -697,20 +626,21 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             unknown = sorted(set(options) - set(RESET_OPTIONS))
             if unknown:
                 raise ValueError(f"options[{unknown[0]!r}]: unknown reset option; allowed: {list(RESET_OPTIONS)}")
-            previous = self._config
+            previous = self.settings
+            new = dataclasses.replace(previous, **options)  # checks them
             try:
-                self._apply_config(self._validated({**previous, **options}))
+                self._apply_config(new)
             except Exception:
                 self._apply_config(previous)  # refused options leave the env as it was
                 raise
-            self.settings = dataclasses.replace(self.settings, **options)
-            self._ezpickle_kwargs = self.settings.kwargs()
+            # the pickle rebuilds the construction's settings with the options since
+            self._ezpickle_kwargs = {**self._ezpickle_kwargs, **{k: getattr(new, k) for k in options}}
         elif self._sim is None:
-            self._apply_config(self._config)
+            self._apply_config(self.settings)
         sim = self._require_sim()
         rng = self.np_random
         drawn = int(rng.integers(0, 2**31 - 1))
-        fixed = self._config["irregularity_seed"]
+        fixed = self.settings.irregularity_seed
         self._irregularity_seed = drawn if fixed is None else int(fixed)
         self._reset_episode_state()
         try:
@@ -719,7 +649,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             if self._twin is not None:
                 twin.reset_twin(self._twin, sim, self._irregularity_seed, self._settling_speed_reference(self._twin))
         except SimulationDiverged as exc:
-            raise _settling_diverged(self._config, exc) from exc
+            raise _settling_diverged(self.settings, exc) from exc
         self._sensor_noise.new_episode(rng)
         self._update_safety()  # D1/D2 now, for the info; the episode's maxima start at its first step
         self._d1_max[:], self._d2_max[:] = 0.0, 0.0
@@ -778,7 +708,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if self._ended is not None:
             raise RuntimeError(f"the episode has ended ({self._ended}); call reset() before step()")
         a = self._validate_action(action)
-        mode = self._config["action_mode"]
+        mode = self.settings.action_mode
         command = None
         to_command = MODE_BY_NAME[mode].command  # envs/action_modes.py: the action's map per mode
         if to_command is not None:
