@@ -254,6 +254,20 @@ def car_signal(car: int, quantity: str) -> str:
     return f"{car_name(car)}_{quantity}"
 
 
+def route_curvature_name(distance_m: float, car: int | None = None) -> str:
+    """The route map's curvature (1/m) ``distance_m`` ahead, an observation: ``route_curvature_10m_1pm``
+    (ahead of the head car, ``car`` None) or ``car2_route_curvature_10m_1pm`` (ahead of car 2)."""
+    quantity = f"route_curvature_{distance_m:g}m_1pm"
+    return quantity if car is None else car_signal(car, quantity)
+
+
+def route_cant_name(distance_m: float, car: int | None = None) -> str:
+    """The route map's cant (rad) ``distance_m`` ahead, an observation: ``route_cant_10m_rad`` (ahead of
+    the head car, ``car`` None) or ``car2_route_cant_10m_rad``."""
+    quantity = f"route_cant_{distance_m:g}m_rad"
+    return quantity if car is None else car_signal(car, quantity)
+
+
 class OverturningName(NamedTuple):
     car: int
     bogie: str | None  # front, rear; None: the car's (the larger of its bogies')

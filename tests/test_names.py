@@ -28,6 +28,11 @@ def test_the_builders_spell_the_public_names():
     assert N.angular_acceleration_column(0, "yaw") == "car0_angacc_yaw_radps2"
     assert N.angular_velocity_name(0, "roll") == "car0_angvel_roll_radps"
     assert N.car_signal(4, "speed_mps") == "car4_speed_mps"
+    assert N.car_signal(2, "mass_t") == "car2_mass_t"
+    assert N.route_curvature_name(10.0) == "route_curvature_10m_1pm"
+    assert N.route_curvature_name(0.0, car=3) == "car3_route_curvature_0m_1pm"
+    assert N.route_cant_name(2.5) == "route_cant_2.5m_rad"
+    assert N.route_cant_name(40.0, car=0) == "car0_route_cant_40m_rad"
     assert N.overturning_column(0, "d2") == "car0_d2"
     assert N.overturning_column(1, "d1", "rear") == "car1_rear_bogie_d1"
 

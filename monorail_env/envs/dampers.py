@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..names import parse_damper_name
 from ..physics.simulator import TrainSimulator
 
 #: What ``controlled_dampers`` may name besides a list of dampers: every bogie damper, or one kind.
@@ -62,7 +63,8 @@ def select_dampers(sim: TrainSimulator, controlled: str | Sequence[str], mode: s
     if controlled == "all":
         idx = slots
     elif controlled in ("lateral", "vertical"):
-        idx = [i for i in slots if f"_{controlled}_damper" in all_names[i]]
+        parsed = [parse_damper_name(all_names[i]) for i in slots]
+        idx = [i for i, d in zip(slots, parsed, strict=True) if d is not None and d.kind == controlled]
     else:
         lookup = {all_names[i]: i for i in slots}
         unknown = [n for n in controlled if n not in lookup]

@@ -26,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from .. import names
 from ..aero.wind import WindConfig
 from ..config import ConfigError, ScenarioConfig, load_vehicle
 from ..config.schema import DEFAULT_VEHICLE
@@ -37,9 +38,11 @@ from ..physics.simulator import START_MARGIN_M, SimulationDiverged, TrainSimulat
 from ..sensors.accelerometers import POINTS
 from ..vehicle.layout import GRAVITY_MPS2
 from . import observation, twin
-from .action_modes import DAMPING_RATIO_MAX as DAMPING_RATIO_MAX  # re-exported
+from .action_modes import DAMPING_RATIO_MAX as DAMPING_RATIO_MAX  # re-exported (deprecated name)
+from .action_modes import FORCE_RATIO_MAX as FORCE_RATIO_MAX  # re-exported
 from .action_modes import MODE_BY_NAME
-from .action_modes import damping_ratio as damping_ratio  # re-exported
+from .action_modes import damping_ratio as damping_ratio  # re-exported (deprecated name)
+from .action_modes import force_ratio as force_ratio  # re-exported
 from .dampers import DAMPER_GROUPS as DAMPER_GROUPS  # re-exported
 from .dampers import REFERENCE_DAMPER_VELOCITY_MPS as REFERENCE_DAMPER_VELOCITY_MPS  # re-exported
 from .dampers import select_dampers
@@ -366,7 +369,6 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     render_mode = Setting[str | None]()
     width = Setting[int]()
     height = Setting[int]()
-    camera_name = Setting[str]()
     comfort_weight_vertical = Setting[float](settable=True)
     comfort_weight_lateral = Setting[float](settable=True)
     d2_weight = Setting[float](settable=True)
@@ -534,13 +536,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         stab_l, stab_r, run_l, run_r = [], [], [], []
         self._bogie_names = []
         for c in range(sim.scenario.n_cars):
-            for bogie in ("front", "rear"):
-                p = f"car{c}_{bogie}_bogie"
-                self._bogie_names.append(p)
-                stab_l.append(row[f"{p}_stabilizing_l"])
-                stab_r.append(row[f"{p}_stabilizing_r"])
-                run_l.append([row[f"{p}_running_fl"], row[f"{p}_running_rl"]])
-                run_r.append([row[f"{p}_running_fr"], row[f"{p}_running_rr"]])
+            for bogie in names.BOGIES:
+                self._bogie_names.append(names.bogie_name(c, bogie))
+                stab_l.append(row[names.tyre_name(c, bogie, "stabilizing", "l")])
+                stab_r.append(row[names.tyre_name(c, bogie, "stabilizing", "r")])
+                run_l.append([row[names.tyre_name(c, bogie, "running", label)] for label in ("fl", "rl")])
+                run_r.append([row[names.tyre_name(c, bogie, "running", label)] for label in ("fr", "rr")])
         self._stab_l, self._stab_r = np.array(stab_l), np.array(stab_r)
         self._run_l, self._run_r = np.array(run_l), np.array(run_r)
 
@@ -576,6 +577,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     def simulator(self) -> TrainSimulator:
         """The underlying ``TrainSimulator`` (for recording or inspection; do not reset it directly)."""
         return self._require_sim()
+
+    @property
+    def camera_name(self) -> str:
+        """The rendered view (``settings.camera``: ``camera_name`` checked, the default for None)."""
+        return self.settings.camera
 
     @property
     def force_scale_N(self) -> np.ndarray:

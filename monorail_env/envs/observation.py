@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import names
 from ..config.validation import number
 from ..physics.simulator import TrainSimulator
 from ..sensors.accelerometers import ANGULAR, POINTS
@@ -31,8 +32,8 @@ def observation_blocks(n_cars: int, action_names: Sequence[str], bogie_names: Se
     (the env's ``observe_*`` settings) turn on; ``action_names`` are the controlled dampers'."""
     floor = [(c, p, d) for c in range(n_cars) for p in POINTS for d in ("vertical", "lateral")]
     blocks: list[Block] = [
-        ("floor_acceleration", [f"car{c}_{p}_acc_{d}_mps2" for c, p, d in floor]),
-        ("angular_acceleration", [f"car{c}_angacc_{a}_radps2" for c in range(n_cars) for a in ANGULAR]),
+        ("floor_acceleration", [names.floor_acceleration_column(c, p, d) for c, p, d in floor]),
+        ("angular_acceleration", [names.angular_acceleration_column(c, a) for c in range(n_cars) for a in ANGULAR]),
     ]
     if damper_state:
         blocks.append(("damper_velocity", [f"{n}_velocity_mps" for n in action_names]))
@@ -42,9 +43,10 @@ def observation_blocks(n_cars: int, action_names: Sequence[str], bogie_names: Se
     if speed:
         blocks.append(("speed", ["speed_mps"]))
     if velocity_estimate:
-        blocks.append(("floor_velocity_estimate", [f"car{c}_{p}_vel_{d}_mps" for c, p, d in floor]))
+        blocks.append(("floor_velocity_estimate", [names.floor_velocity_name(c, p, d) for c, p, d in floor]))
     if angular_velocity:
-        blocks.append(("angular_velocity", [f"car{c}_angvel_{a}_radps" for c in range(n_cars) for a in ANGULAR]))
+        blocks.append(("angular_velocity", [names.angular_velocity_name(c, a) for c in range(n_cars)
+                                            for a in ANGULAR]))
     if stabilizing_imbalance:
         blocks.append(("stabilizing_imbalance", [f"{b}_stabilizing_imbalance" for b in bogie_names]))
     return blocks

@@ -33,7 +33,6 @@ shared policy on a base env's full observation.
 from __future__ import annotations
 
 import difflib
-import re
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, cast
@@ -43,6 +42,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
+from .. import names
 from .monorail_train import MonorailTrainEnv
 from .reward import REWARD_TERMS, RewardWeights, car_reward_terms
 from .settings import RESET_OPTIONS
@@ -96,8 +96,6 @@ def base_reset_options(options: Mapping[str, Any] | None, *, foreign_keys: str =
     return kept or None
 
 
-#: An observation channel of one car (``car0_...``); the others are the train's, shared by every agent.
-CAR_CHANNEL = re.compile(r"car[0-9]+_")
 
 class CarSlices:
     """Which base observation entries, actions and dampers belong to each car."""
@@ -105,11 +103,12 @@ class CarSlices:
     def __init__(self, env: MonorailTrainEnv):
         n_cars = env.simulator.scenario.n_cars
         self.n_cars = n_cars
-        shared = [i for i, n in enumerate(env.observation_names) if not CAR_CHANNEL.match(n)]
-        self.obs = [np.array([i for i, n in enumerate(env.observation_names) if n.startswith(f"car{c}_")] + shared,
-                             dtype=int) for c in range(n_cars)]
-        self.act = [np.array([i for i, n in enumerate(env.action_names) if n.startswith(f"car{c}_")])
-                    for c in range(n_cars)]
+        # a channel of one car (``car0_...``, names.car_of), or the train's, shared by every agent (None)
+        obs_car = [names.car_of(n) for n in env.observation_names]
+        act_car = [names.car_of(n) for n in env.action_names]
+        shared = [i for i, c in enumerate(obs_car) if c is None]
+        self.obs = [np.array([i for i, oc in enumerate(obs_car) if oc == c] + shared, dtype=int) for c in range(n_cars)]
+        self.act = [np.array([i for i, ac in enumerate(act_car) if ac == c]) for c in range(n_cars)]
         sizes = {len(a) for a in self.act}
         obs_sizes = {len(o) for o in self.obs}
         if len(sizes) != 1 or len(obs_sizes) != 1 or 0 in sizes:
@@ -177,7 +176,7 @@ class MonorailPerCarEnv(_ParallelBase):
         self.render_mode: str | None = env.render_mode
         self.metadata = {**type(self).metadata, "render_fps": env.metadata.get("render_fps")}
         self.slices = CarSlices(env)
-        self.possible_agents = [f"car{c}" for c in range(self.slices.n_cars)]
+        self.possible_agents = [names.car_name(c) for c in range(self.slices.n_cars)]
         self.agents: list[str] = []
         box_o = spaces.Box(-np.inf, np.inf, shape=(self.slices.n_obs,), dtype=np.float32)
         box_a = spaces.Box(-1.0, 1.0, shape=(self.slices.n_act,), dtype=np.float32)

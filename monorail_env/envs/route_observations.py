@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from .. import names
 from .monorail_train import MonorailTrainEnv
 
 #: Where the route preview is read: ahead of the head car (one block), or ahead of each car (a block per car).
@@ -62,14 +63,14 @@ class RouteObservations:
         n_cars = env._require_sim().scenario.n_cars
         parts: list[tuple[str, list[str]]] = []
         if self.observe_load:
-            parts.append(("car_mass", [f"car{c}_mass_t" for c in range(n_cars)]))
+            parts.append(("car_mass", [names.car_signal(c, "mass_t") for c in range(n_cars)]))
         if self.observe_route_preview:
-            prefixes = [f"car{c}_" for c in range(n_cars)] if self.route_preview_at == "each_car" else [""]
-            names = []
-            for prefix in prefixes:
-                names += [f"{prefix}route_curvature_{d:g}m_1pm" for d in self.preview_distances_m]
-                names += [f"{prefix}route_cant_{d:g}m_rad" for d in self.preview_distances_m]
-            parts.append(("route_preview", names))
+            cars: list[int | None] = list(range(n_cars)) if self.route_preview_at == "each_car" else [None]
+            preview: list[str] = []
+            for car in cars:
+                preview += [names.route_curvature_name(float(d), car) for d in self.preview_distances_m]
+                preview += [names.route_cant_name(float(d), car) for d in self.preview_distances_m]
+            parts.append(("route_preview", preview))
         for name, labels in parts:
             start = len(env.observation_names)
             env.observation_names += labels

@@ -60,8 +60,9 @@ def _setting(default: Any, meaning: str, *, reset: bool = False, table_default: 
 @dataclasses.dataclass(frozen=True)
 class EnvSettings:
     """The constructor kwargs of ``MonorailTrainEnv``, checked and normalised (the module docstring);
-    ``wind`` and the sensor noise stay as given (``wind_config`` and the ``*_pair`` properties are
-    their checked forms), so that a pickle and ``kwargs()`` show what the user wrote."""
+    ``wind``, the sensor noise and ``camera_name`` stay as given (``wind_config``, the ``*_pair``
+    properties and ``camera`` are their checked forms), so that a pickle and ``kwargs()`` show what
+    the user wrote."""
 
     n_cars: int = _setting(4, "cars in the train, 1-8", reset=True)
     speed_kmh: float = _setting(80.0, "set speed, 0-80 km/h", reset=True)
@@ -129,7 +130,7 @@ class EnvSettings:
             raise ValueError(f"render_mode = {self.render_mode!r}: allowed values are None, {list(RENDER_MODES)}")
         put("width", int(number("width", self.width, 1, MAX_RENDER_WIDTH, unit="pixels")))
         put("height", int(number("height", self.height, 1, MAX_RENDER_HEIGHT, unit="pixels")))
-        put("camera_name", check_camera_name(self.camera_name))
+        check_camera_name(self.camera_name)  # kept as given: None is the default view
         for name in ("comfort_weight_vertical", "comfort_weight_lateral", "d2_weight"):
             put(name, number(name, getattr(self, name), lo=0.0))
         threshold = self.d2_threshold
@@ -233,6 +234,11 @@ class EnvSettings:
         """``sensor_bias_std`` as (linear m/s^2, angular rad/s^2)."""
         pair: tuple[float, float] = self._noise_pairs[1]  # type: ignore[attr-defined]
         return pair
+
+    @property
+    def camera(self) -> str:
+        """The rendered view ``camera_name`` names (``rendering.DEFAULT_CAMERA`` for None)."""
+        return check_camera_name(self.camera_name)
 
     @property
     def frame_skip(self) -> int:

@@ -53,3 +53,53 @@ def test_evaluation_kwargs_leave_out_the_twin_and_the_terms_that_need_it():
     info = env.step(np.zeros(env.action_space.shape))[4]
     assert env.unwrapped._twin is None and "baseline_d2" not in info
     assert env.unwrapped.comfort_weight_lateral == 4.0
+
+
+def test_the_settings_check_themselves_with_the_env_messages():
+    """EnvSettings is where the checks live: the same errors with or without an env."""
+    with pytest.raises(ValueError, match=r"n_cars = 0: must be an integer in 1\.\.8"):
+        EnvSettings(n_cars=0)
+    with pytest.raises(ValueError, match="d2_excess_weight = 1.0: needs comfort_baseline='passive_twin'"):
+        EnvSettings(d2_excess_weight=1.0)
+    with pytest.raises(ValueError, match="ctrl_dt = 0.0105: must be a whole number of physics steps"):
+        EnvSettings(ctrl_dt=0.0105)
+    with pytest.raises(ValueError, match="observe_speed = 1: expected True or False"):
+        EnvSettings(observe_speed=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="speed_kmh"):
+        dataclasses.replace(EnvSettings(), speed_kmh=120.0)  # a replacement is checked too
+    s = EnvSettings(n_cars=np.int64(2), speed_kmh=np.float32(60.0), observe_speed=np.bool_(True),
+                    controlled_dampers=["car0_front_bogie_lateral_damper"], wind={"mean_speed_mps": 10.0})
+    assert type(s.n_cars) is int and type(s.speed_kmh) is float and s.speed_kmh == 60.0
+    assert s.controlled_dampers == ("car0_front_bogie_lateral_damper",) and s.observe_speed is True
+    assert s.wind == {"mean_speed_mps": 10.0} and s.wind_config.mean_speed_mps == 10.0  # as given, and parsed
+    assert s.camera_name is None and s.camera == "overview" and s.frame_skip == 10
+    assert EnvSettings(sensor_noise_std=(0.1, 0.2)).noise_std_pair == (0.1, 0.2)
+
+
+def test_the_settings_map_onto_the_scenario():
+    sc = EnvSettings(n_cars=2, speed_kmh=50.0, track_class="C", load_case="AW2", sim_dt=0.0005,
+                     episode_duration=3.0, irregularity={"gd_n0_m3": 5e-7}).scenario()
+    assert (sc.n_cars, sc.speed_kmh, sc.load_case, sc.sim_dt_s, sc.duration_s) == (2, 50.0, "AW2", 0.0005, 3.0)
+    assert sc.record_rate_hz == 2000.0 and sc.seed == 0 and sc.tyre_spin == "kernel"
+    assert sc.irregularity.psd == "iso8608" and sc.irregularity.track_class == "C"
+    assert sc.irregularity.gd_n0_m3 == 5e-7
+    assert EnvSettings(track_class=None).scenario().irregularity.psd == "none"
+    assert EnvSettings(track="curve_r100").scenario().track.layout != "straight"
+    with pytest.raises(ValueError, match="no_such_track"):
+        EnvSettings(track="no_such_track").scenario()
+
+
+def test_the_env_reads_its_settings_and_only_the_reward_weights_are_assignable():
+    env = gym.make("monorail_env:MonorailSingleCar-v1", episode_duration=0.05).unwrapped
+    assert env.observe_damper_state is True and env.observe_speed is False and env.info_level == "full"
+    assert env.config == env.settings.reset_options() and env.config["n_cars"] == 1
+    with pytest.raises(AttributeError, match="observe_speed is a setting of the env: read-only"):
+        env.observe_speed = True
+    env.d2_excess_weight = 3.0  # as the lagrangian option does between steps
+    assert env.settings.d2_excess_weight == 3.0 and env.d2_excess_weight == 3.0
+    assert env._ezpickle_kwargs["d2_excess_weight"] == 0.0  # a pickle rebuilds the construction's settings
+    with pytest.raises(ValueError, match="d2_excess_weight = -1.0"):
+        env.d2_excess_weight = -1.0
+    passive = gym.make("monorail_env:MonorailSingleCar-v0", episode_duration=0.05).unwrapped
+    with pytest.raises(ValueError, match="needs comfort_baseline='passive_twin'"):
+        passive.d2_excess_weight = 1.0
