@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..names import parse_damper_name
 from ..physics.simulator import TrainSimulator
 
 #: What ``controlled_dampers`` may name besides a list of dampers: every bogie damper, or one kind.
@@ -52,7 +53,7 @@ class DamperSelection:
     max_current_A: np.ndarray
 
 
-def select_dampers(sim: TrainSimulator, controlled: str | tuple[str, ...], mode: str) -> DamperSelection:
+def select_dampers(sim: TrainSimulator, controlled: str | Sequence[str], mode: str) -> DamperSelection:
     """The dampers ``controlled`` names (``checked_controlled_dampers``' value) on ``sim``, put in
     action mode ``mode``; every other damper passive, and every damper at its rest command. Only the
     bogies' secondary dampers can be controlled (the inter-car dampers stay passive)."""
@@ -62,7 +63,8 @@ def select_dampers(sim: TrainSimulator, controlled: str | tuple[str, ...], mode:
     if controlled == "all":
         idx = slots
     elif controlled in ("lateral", "vertical"):
-        idx = [i for i in slots if f"_{controlled}_damper" in all_names[i]]
+        parsed = [parse_damper_name(all_names[i]) for i in slots]
+        idx = [i for i, d in zip(slots, parsed, strict=True) if d is not None and d.kind == controlled]
     else:
         lookup = {all_names[i]: i for i in slots}
         unknown = [n for n in controlled if n not in lookup]
