@@ -114,7 +114,7 @@ class _Env:
 
 
 def test_a_policy_warns_once_naming_what_differs_from_its_training():
-    policy = SB3Policy(policy_folder("ppo", "default"))
+    policy = SB3Policy(PRETRAINED_DIR / "ppo_per_car_MonorailTrain-v1")  # trained at one operating point
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert policy.check_conditions(_Env()) == {}  # its own conditions: silent

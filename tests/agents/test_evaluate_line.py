@@ -41,8 +41,11 @@ def test_which_controllers_apply_on_the_line():
     env_id, why = run_env_id("ppo:agents/pretrained/ppo_MonorailTrain-v0", sc)  # a v0 policy: no MonorailLine-v0
     assert env_id is None and "no MonorailLine-v0" in why
     # a policy of another family runs with the line's own observations off (its training observation)
-    _, kwargs = ev._env_kwargs("ppo:default", sc, 2.0)
+    _, kwargs = ev._env_kwargs("ppo:agents/pretrained/ppo_per_car_MonorailTrain-v1", sc, 2.0)
     assert {k: kwargs[k] for k in ev.LINE_OBSERVATIONS_OFF} == ev.LINE_OBSERVATIONS_OFF
+    # the default PPO was trained on the line: it runs it with its own observations (each car's preview)
+    _, own = ev._env_kwargs("ppo:default", sc, 2.0)
+    assert own["route_preview_at"] == "each_car" and all(own.get(k, True) for k in ev.LINE_OBSERVATIONS_OFF)
     assert (kwargs["route"], kwargs["load_cases"], kwargs["track_classes"]) == ("reference", ["AW0"], ["B"])
     assert not {"speed_kmh", "track", "track_class", "load_case"} & set(kwargs)
 
