@@ -1,0 +1,95 @@
+"""Issue 27's floor table from `monorail evaluate` CSVs: every controller against passive, per scenario.
+
+    D=docs/control_operating_range/heldout_learned
+    python experiments/operating_range_floors.py $D/evaluation.csv $D/evaluation_sac.csv --out $D
+
+Per scenario (id, speed, class, load) and controller, paired with passive on the same seeds: the
+change of the car-mean Sperling index (mean over seeds), laterally and vertically, and the mean over
+seeds of the paired difference of the episode D2 maximum (over cars, bogies and time). "Worse than
+passive" is issue 27's floor: either index more than 0.5 % above passive's, or that D2 difference
+above +0.01. Several CSVs are joined (their passive rows must agree where they overlap). Writes
+``floors.csv`` (one row per scenario and controller) and ``floors.md`` (the count per controller and
+the scenarios that fail), staged and moved in whole.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from monorail_env.resume import staged_outputs
+
+KEYS = ["grid_env_id", "speed_kmh", "track_class", "load_case"]
+#: Issue 27's floor: a controller is worse than passive above these.
+MAX_INDEX_RISE_PCT = 0.5
+MAX_D2_RISE = 0.01
+
+
+def load(paths: list[Path]) -> pd.DataFrame:
+    frames = [pd.read_csv(p) for p in paths]
+    passive = [f[f.controller == "passive"] for f in frames if (f.controller == "passive").any()]
+    if not passive:
+        raise ValueError("no passive rows: evaluate with --controllers passive,...")
+    both = pd.concat(passive).drop_duplicates(subset=[*KEYS, "seed", "car"])
+    check = pd.concat(passive).groupby([*KEYS, "seed", "car"], dropna=False)["sperling_lateral"].agg(np.ptp)
+    if (check > 1e-12).any():
+        raise ValueError("the CSVs' passive rows differ on the same scenario and seed: not the same beams")
+    return pd.concat([both, *[f[f.controller != "passive"] for f in frames]], ignore_index=True)
+
+
+def floors(df: pd.DataFrame) -> pd.DataFrame:
+    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))  # a line's rows: its profile sets the speed
+    episode = df.groupby([*KEYS, "controller", "seed"]).agg(
+        lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
+        d2=("d2_max", "max")).reset_index()
+    passive = episode[episode.controller == "passive"].drop(columns="controller")
+    paired = episode[episode.controller != "passive"].merge(passive, on=[*KEYS, "seed"], suffixes=("", "_passive"))
+    paired["d_d2"] = paired["d2"] - paired["d2_passive"]
+    out = paired.groupby([*KEYS, "controller"]).agg(
+        seeds=("seed", "count"), lateral=("lateral", "mean"), lateral_passive=("lateral_passive", "mean"),
+        vertical=("vertical", "mean"), vertical_passive=("vertical_passive", "mean"),
+        d2_max=("d2", "mean"), d2_max_passive=("d2_passive", "mean"), d_d2_max=("d_d2", "mean")).reset_index()
+    out["d_lateral_pct"] = 100 * (out.lateral / out.lateral_passive - 1)
+    out["d_vertical_pct"] = 100 * (out.vertical / out.vertical_passive - 1)
+    out["worse_than_passive"] = ((out.d_lateral_pct > MAX_INDEX_RISE_PCT) | (out.d_vertical_pct > MAX_INDEX_RISE_PCT)
+                                 | (out.d_d2_max > MAX_D2_RISE))
+    return out
+
+
+def markdown(out: pd.DataFrame, command: str) -> str:
+    count = out.groupby("controller", sort=False).agg(
+        worse=("worse_than_passive", "sum"), scenarios=("worse_than_passive", "size"),
+        mean_d_lateral_pct=("d_lateral_pct", "mean"), worst_d_lateral_pct=("d_lateral_pct", "max"),
+        mean_d_vertical_pct=("d_vertical_pct", "mean"), worst_d_vertical_pct=("d_vertical_pct", "max"),
+        largest_d_d2_max=("d_d2_max", "max")).reset_index()
+    cols = [*KEYS, "controller", "d_lateral_pct", "d_vertical_pct", "d_d2_max"]
+    speed = out["speed_kmh"].map(lambda v: "profile" if v < 0 else f"{v:g}")
+    wide = out.assign(speed_kmh=speed)
+    return (f"# Worse than passive? (issue 27's floor)\n\nCommand: `{command}`\n\n"
+            f"Worse: lateral or vertical Sperling more than {MAX_INDEX_RISE_PCT} % above passive's, or the mean "
+            f"paired episode-D2-maximum difference above +{MAX_D2_RISE}.\n\n"
+            + count.to_markdown(index=False, floatfmt=".3f") + "\n\n## Every scenario\n\n"
+            + wide[cols + ["worse_than_passive"]].to_markdown(index=False, floatfmt=".3f") + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    import sys
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("csv", nargs="+", type=Path, help="evaluation.csv files of monorail evaluate")
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    out = floors(load(args.csv))
+    command = "python experiments/operating_range_floors.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    with staged_outputs(args.out) as stage:
+        out.to_csv(stage / "floors.csv", index=False)
+        (stage / "floors.md").write_text(markdown(out, command))
+    print((args.out / "floors.md").read_text().split("## Every scenario")[0])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
