@@ -1,0 +1,53 @@
+"""experiments/operating_range_floors.py: issue 27's "worse than passive" rule on a hand-made table."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "operating_range_floors.py"
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("operating_range_floors", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _rows(controller: str, lateral: float, vertical: float, d2: list[float], speed: float = 80.0) -> list[dict]:
+    """Two seeds x two cars; car 1 carries the episode's D2 maximum (car 0 stays at 0.1)."""
+    return [{"controller": controller, "grid_env_id": "MonorailTrain-v0", "speed_kmh": speed, "track_class": "B",
+             "load_case": "AW0", "seed": seed, "car": car, "sperling_lateral": lateral, "sperling_vertical": vertical,
+             "d2_max": d2[seed] if car == 1 else 0.1} for seed in (0, 1) for car in (0, 1)]
+
+
+def test_the_floor_counts_an_index_above_half_a_percent_or_a_d2_rise_above_a_hundredth(tmp_path):
+    m = _module()
+    rows = (_rows("passive", 2.0, 3.0, [0.40, 0.50]) + _rows("better", 1.9, 2.9, [0.40, 0.51])
+            + _rows("lateral_up", 2.02, 2.9, [0.40, 0.50]) + _rows("d2_up", 1.9, 2.9, [0.42, 0.51])
+            + _rows("line_better", 1.9, 2.9, [0.3, 0.3], speed=float("nan")) + _rows("passive", 2.0, 3.0, [0.3, 0.3],
+                                                                                    speed=float("nan")))
+    path = tmp_path / "evaluation.csv"
+    pd.DataFrame(rows).to_csv(path, index=False)
+    out = m.floors(m.load([path])).set_index("controller")
+    assert out.loc["better", "d_lateral_pct"] == pytest.approx(-5.0)
+    assert out.loc["better", "d_d2_max"] == pytest.approx(0.005)  # (0 + 0.01) / 2: not above 0.01
+    assert not out.loc["better", "worse_than_passive"]
+    assert out.loc["lateral_up", "d_lateral_pct"] == pytest.approx(1.0) and out.loc["lateral_up", "worse_than_passive"]
+    assert out.loc["d2_up", "d_d2_max"] == pytest.approx(0.015) and out.loc["d2_up", "worse_than_passive"]
+    assert out.loc["line_better", "speed_kmh"] == -1.0 and not out.loc["line_better", "worse_than_passive"]
+    md = m.markdown(out.reset_index(), "cmd")
+    assert "| lateral_up " in md and "profile" in md
+
+
+def test_csvs_whose_passive_rows_differ_are_refused(tmp_path):
+    m = _module()
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("x", 1.9, 2.9, [0.4, 0.5])).to_csv(a, index=False)
+    pd.DataFrame(_rows("passive", 2.1, 3.0, [0.4, 0.5]) + _rows("y", 1.9, 2.9, [0.4, 0.5])).to_csv(b, index=False)
+    with pytest.raises(ValueError, match="passive rows differ"):
+        m.load([a, b])
