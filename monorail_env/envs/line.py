@@ -24,6 +24,10 @@ An episode also ends (truncated, ``"station_stop"``) when the planned speed at t
 below the line's ``min_episode_speed_kmh`` on the approach to a station; windows start where the
 planned speed is above it with room to settle and run. The base env's ``speed_kmh``, ``load_case``,
 ``track_class`` and ``track`` are set by the line and refused here.
+
+Version History: v1 (0.6.0) the first line id; 0.7.0 the optional kwarg ``route_preview_at``
+(default ``"head_car"``, the 0.6.0 observation), and the threaded vector envs step it in phases
+(the same episodes).
 """
 
 from __future__ import annotations

@@ -351,7 +351,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       ``info["cost"]`` on every step (the CMDP cost of Rewards; an info key, the reward,
       action and observation unchanged); the optional kwarg ``camera_name`` (the rendered view only);
       the optional kwarg and reset option ``wind`` (crosswind, default None: off, every trajectory
-      unchanged bit for bit, so no id changes version).
+      unchanged bit for bit, so no id changes version). 0.7.0: the settings are checked and held by
+      ``EnvSettings`` (the same kwargs, defaults and errors); ``action_mode="active"`` and the
+      optional kwarg ``actuator_power_weight`` (the fully active actuator; the semi-active modes'
+      trajectories bit for bit), with the new ids ``MonorailTrainActive-v1`` and
+      ``MonorailCurveActive-v1`` for it.
     * 0.3.0, every id: the tyre spins are integrated in the force kernel (``tyre_spin="kernel"``)
       instead of as 80 hinged MuJoCo bodies: the same physics (floor accelerations within 0.1 %,
       tyre, traction and coupler forces within 2 %, modes within 1 %: tests/physics/test_tyre_spin.py)
