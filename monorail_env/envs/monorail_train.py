@@ -734,7 +734,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         thread meanwhile where ``twin_thread`` (None: ``self.twin_thread``) says so (``twin.step_with_twin``)."""
         mode, command, _ = self._pending_step()
         sim = self._require_sim()
-        threaded = twin.twin_on_thread(self.twin_thread if twin_thread is None else twin_thread, self._cores,
+        threaded = twin.twin_on_thread(self.settings.twin_thread if twin_thread is None else twin_thread, self._cores,
                                        sim.scenario.n_cars)
         error = twin.step_with_twin(sim, self._twin, self.frame_skip, self._twin_thread if threaded else None)
         if error is not None:
@@ -801,11 +801,12 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         actuator_each_W = ((sim.actuator_electric_energy_J[self._ctrl_idx] - self._actuator_energy_J) / self.dt
                            if mode == "active" else None)
         actuator_W = None if actuator_each_W is None else float(actuator_each_W.sum())
-        reward, terms = train_reward(self, sum_vertical, sum_lateral, mean_square.shape[0] * mean_square.shape[1],
+        settings = self.settings  # read once: the per-step path reads its fields, not the env's Setting attributes
+        reward, terms = train_reward(settings, sum_vertical, sum_lateral, mean_square.shape[0] * mean_square.shape[1],
                                      d2_worst, d2_twin_worst, power_sum, len(self._ctrl_idx),
-                                     termination_term(self.termination_penalty, terminated, steps_left), actuator_W)
-        cost = d2_cost(d2_worst, self.d2_threshold)
-        if self.info_level == "minimal":
+                                     termination_term(settings.termination_penalty, terminated, steps_left), actuator_W)
+        cost = d2_cost(d2_worst, settings.d2_threshold)
+        if settings.info_level == "minimal":
             info = {**terms, **ends, "cost": cost, "time_s": sim.time_s}
             if terminated or truncated:
                 info["episode_summary"] = self._episode_summary()
@@ -851,7 +852,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         """``termination_reason`` (a stabilizing tyre lifted off) or ``truncation_reason`` (time limit,
         end of the beam), or neither."""
         sim = self._require_sim()
-        if self.terminate_on_liftoff and self._d2_b[worst_bogie] >= 1.0:
+        if self.settings.terminate_on_liftoff and self._d2_b[worst_bogie] >= 1.0:
             return {"termination_reason": f"stabilizing tyre lift-off: {self._bogie_names[worst_bogie]} D2 = 1 at "
                                           f"t = {sim.time_s:.2f} s"}
         if self._step_count >= self._max_steps:

@@ -46,17 +46,26 @@ REWARD_TERMS = ("reward_comfort_vertical", "reward_comfort_lateral", "reward_d2"
 
 
 class RewardWeights(Protocol):
-    """The reward's settings, as ``MonorailTrainEnv`` holds them (attributes, so that a training
-    loop may change one between steps, as the ``lagrangian`` option does with ``d2_excess_weight``)."""
+    """The reward's settings: ``EnvSettings`` (what the env's step passes) or the env itself (its
+    attributes read the settings; a training loop may change a weight between steps, as the
+    ``lagrangian`` option does with ``d2_excess_weight``)."""
 
-    comfort_weight_vertical: float
-    comfort_weight_lateral: float
-    d2_weight: float
-    d2_threshold: float
-    d2_excess_weight: float
-    d2_excess_power: float
-    energy_weight: float
-    actuator_power_weight: float  # active mode only (issue 29 §2)
+    @property
+    def comfort_weight_vertical(self) -> float: ...
+    @property
+    def comfort_weight_lateral(self) -> float: ...
+    @property
+    def d2_weight(self) -> float: ...
+    @property
+    def d2_threshold(self) -> float: ...
+    @property
+    def d2_excess_weight(self) -> float: ...
+    @property
+    def d2_excess_power(self) -> float: ...
+    @property
+    def energy_weight(self) -> float: ...
+    @property
+    def actuator_power_weight(self) -> float: ...  # active mode only (issue 29 §2)
 
 
 def d2_penalty(d2: Any, threshold: float) -> Any:
