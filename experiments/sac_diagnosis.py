@@ -11,7 +11,8 @@ value estimate is read off the actor loss, ``actor_loss = E[alpha log pi - Q]``,
 entropy tuning holds it there); the realised value of the deterministic policy is the validation
 return per step over ``1 - gamma`` (the discounted sum of a steady reward). A critic far above the
 realised value is overestimating; an ``ent_coef`` that keeps growing is the tuner pushing the policy's
-entropy up to a target the task does not want. Writes ``diagnosis.csv``, ``diagnosis.md`` and
+entropy up to a target the task does not want. With ``norm_reward`` the critic works in normalised
+reward units, so its estimate and the realised value are not comparable (the other columns are). Writes ``diagnosis.csv``, ``diagnosis.md`` and
 ``diagnosis.png`` (staged, moved in whole).
 """
 
@@ -82,10 +83,10 @@ def diagnose(name: str, run: Path, per_car_default: bool = True) -> pd.DataFrame
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", action="append", required=True, help="NAME=run_folder")
+    parser.add_argument("--run", action="append", required=True, help="NAME=run_folder (split at the last =)")
     parser.add_argument("--out", default="docs/learning/sac_diagnosis")
     args = parser.parse_args(argv)
-    table = pd.concat([diagnose(*spec.split("=", 1)[0:1], Path(spec.split("=", 1)[1])) for spec in args.run])
+    table = pd.concat([diagnose(spec.rsplit("=", 1)[0], Path(spec.rsplit("=", 1)[1])) for spec in args.run])
     cols = ["run", "timesteps", "ent_coef", "critic_loss", "q_estimate", "realised_value", "sperling_lateral",
             "sperling_vertical", "d2_max"]
     plt = pyplot()
