@@ -12,8 +12,8 @@ entropy tuning holds it there); the realised value of the deterministic policy i
 return per step over ``1 - gamma`` (the discounted sum of a steady reward). A critic far above the
 realised value is overestimating; an ``ent_coef`` that keeps growing is the tuner pushing the policy's
 entropy up to a target the task does not want. With ``norm_reward`` the critic works in normalised
-reward units, so its estimate and the realised value are not comparable (the other columns are). Writes ``diagnosis.csv``, ``diagnosis.md`` and
-``diagnosis.png`` (staged, moved in whole).
+reward units, so its estimate and the realised value are not comparable (the other columns are).
+Writes ``diagnosis.csv``, ``diagnosis.md`` and ``diagnosis.png`` (staged, moved in whole).
 """
 
 from __future__ import annotations
