@@ -200,7 +200,11 @@ _ICD = ("the inter-car damper is absent by decision (no source, docs/parameters.
 _FLEX = ("the flexible car body is off in the default vehicle (rigid bodies, as the paper's ADAMS model); its "
          "frequencies and damping act only with it on and are scanned in docs/fidelity.md §7")
 #: The [E] values the screen leaves out, and why each cannot be varied meaningfully here.
+_ACTIVE = ("the fully active mode's actuator (action_mode 'active' only, issue 29 §2); the screen's runs are passive "
+           "and semi-active, which never read it")
 EXCLUDED: dict[str, str] = {
+    **{f"actuator.{d}.{k}": _ACTIVE for d in ("lateral", "vertical")
+       for k in ("force_limit_N", "stroke_limit_m", "bandwidth_Hz", "efficiency", "parallel_to_passive_damper")},
     "car_body.head.seats": "an integer count; " + _AW0,
     "car_body.middle.seats": "an integer count; " + _AW0,
     "car_body.head.floor_length_m": _AW0,

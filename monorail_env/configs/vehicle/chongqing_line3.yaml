@@ -188,7 +188,7 @@ mr_damper:
 
 # Force actuators of the fully active mode (action_mode "active", issue 29 §2; the other modes do not
 # use them): one per lateral and vertical damper slot, in parallel with the passive hydraulic damper.
-# No source for a straddle monorail's active suspension was found; every value is an estimate [E].
+# No source for a straddle monorail's active suspension was found; every value below is an estimate, tagged as such.
 actuator:
   lateral:
     force_limit_N: 1.0e4                # [E] the lateral damper's blow-off force: the force the slot and its brackets are built for (the MR damper gives 12.8 kN at 0.1 m/s)
