@@ -28,15 +28,15 @@ def _is_lateral(action_name: str) -> bool:
     return damper is not None and damper.kind == "lateral"
 
 
-class ResidualWrapper(gym.Wrapper):
-    """Adds a classical law's action to the agent's (scaled) residual action."""
+class LawResidual:
+    """One train's combined action: ``clip(law(obs) + residual_scale * clip(residual, -1, 1), -1, 1)`` on
+    the dampers of ``residual_index`` (the law alone on the others). The one formula of residual
+    control here: ``ResidualWrapper`` (a whole-train agent) and the per-car view's ``residual`` option
+    (``PerCarVecEnv(action_base=...)``, one agent per car) both call it."""
 
     def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,
                  velocities: str = "estimated", gains: dict[str, dict[str, float]] | None = None,
                  residual_dampers: str = "all") -> None:
-        """``gains`` pins the law's gains (as in agents/controllers.yaml); None reads that file, so a
-        policy trained without pinned gains follows later edits of the file."""
-        super().__init__(env)
         if not 0.0 < float(residual_scale) <= 2.0:
             raise ValueError(f"residual_scale = {residual_scale!r}: must be in (0, 2]")
         if residual_dampers not in RESIDUAL_DAMPERS:
@@ -46,23 +46,68 @@ class ResidualWrapper(gym.Wrapper):
                                         or (residual_dampers == "lateral") == _is_lateral(n)], dtype=int)
         if self.residual_index.size == 0:
             raise ValueError(f"residual_dampers = {residual_dampers!r}: none of the controlled dampers {names}")
+        self.law, self.residual_scale = law, float(residual_scale)
+        self._env, self._gains, self._velocities = env, gains, velocities
+        self.base = ClassicalPolicy(env, law, gains=gains, velocities=velocities)
+
+    def reset(self) -> None:
+        """A fresh law at every episode start: its filters forgotten, its dampers and scales read
+        again from the env (a reset's options may change the scenario)."""
+        self.base = ClassicalPolicy(self._env, self.law, gains=self._gains, velocities=self._velocities)
+
+    def combined_action(self, obs: np.ndarray, residual: np.ndarray) -> np.ndarray:
+        """The env action for the train observation ``obs`` (call once per step: the law's filters advance)."""
+        combined = np.array(self.base.predict(obs)[0], dtype=np.float64)
+        combined[self.residual_index] += self.residual_scale * np.clip(residual, -1.0, 1.0)
+        return np.clip(combined, -1.0, 1.0).astype(np.float32)
+
+
+def per_car_law_residual(options: dict[str, Any]):
+    """The per-car view's ``residual`` option (``{law, residual_scale, velocities, gains}``) as
+    ``PerCarVecEnv``'s ``action_base``: a ``LawResidual`` on every damper of each train (a car's agent
+    corrects the law on its own dampers)."""
+    if not isinstance(options, dict):
+        raise ValueError(f"per_car.residual = {options!r}: expected a mapping with keys {list(PER_CAR_RESIDUAL_KEYS)}")
+    unknown = sorted(set(options) - set(PER_CAR_RESIDUAL_KEYS))
+    if unknown:
+        raise ValueError(f"per_car.residual[{unknown[0]!r}]: unknown key; allowed: {list(PER_CAR_RESIDUAL_KEYS)}")
+    if "law" not in options:
+        raise ValueError(f"per_car.residual = {options!r}: needs 'law' (one of the classical laws)")
+    return lambda train: LawResidual(train, residual_dampers="all", **options)
+
+
+#: Keys of the per-car view's ``residual`` option.
+PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains")
+
+
+class ResidualWrapper(gym.Wrapper):
+    """Adds a classical law's action to the agent's (scaled) residual action (``LawResidual``)."""
+
+    def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,
+                 velocities: str = "estimated", gains: dict[str, dict[str, float]] | None = None,
+                 residual_dampers: str = "all") -> None:
+        """``gains`` pins the law's gains (as in agents/controllers.yaml); None reads that file, so a
+        policy trained without pinned gains follows later edits of the file."""
+        super().__init__(env)
+        self.combiner = LawResidual(env, law, residual_scale, velocities, gains, residual_dampers)
+        self.residual_index = self.combiner.residual_index
         self.residual_dampers = residual_dampers
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.residual_index.size,), np.float32)
         self.law, self.residual_scale, self.velocities = law, float(residual_scale), velocities
-        self.gains = gains
-        self.base = ClassicalPolicy(env, law, gains=gains, velocities=velocities)
         self._obs: np.ndarray | None = None
+
+    @property
+    def base(self) -> ClassicalPolicy:
+        return self.combiner.base
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
-        self.base = ClassicalPolicy(self.env, self.law, gains=self.gains, velocities=self.velocities)
+        self.combiner.reset()
         self._obs = obs
         return obs, info
 
     def combined_action(self, obs: np.ndarray, residual: np.ndarray) -> np.ndarray:
-        combined = np.array(self.base.predict(obs)[0], dtype=np.float64)
-        combined[self.residual_index] += self.residual_scale * np.clip(residual, -1.0, 1.0)
-        return np.clip(combined, -1.0, 1.0).astype(np.float32)
+        return self.combiner.combined_action(obs, residual)
 
     def step(self, action: Any):
         if self._obs is None:

@@ -203,6 +203,17 @@ def resolve_vec_env(vec_env: str, n_envs: int, cpu_count: int | None = None) -> 
     return "threaded" if n_envs >= 2 and (cores or 1) >= 2 else "dummy"
 
 
+def per_car_options(per_car: bool | dict[str, Any]) -> dict[str, Any]:
+    """``PerCarVecEnv``'s keyword arguments from a ``per_car`` entry: its mapping, with a ``residual``
+    entry (``{law, residual_scale, ...}``: each car's agent corrects that law) as the ``action_base``."""
+    options = dict(per_car) if isinstance(per_car, dict) else {}
+    if "residual" in options:
+        from .residual import per_car_law_residual
+
+        options["action_base"] = per_car_law_residual(options.pop("residual"))
+    return options
+
+
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], subproc: bool = False,
               env_wrapper: Any = None, per_car: bool | dict[str, Any] = False, vec_env: str = "auto"):
     """A VecEnv of ``n_envs`` envs (``vec_env``: one of ``VEC_ENVS``; ``subproc=True`` is "subproc");
@@ -221,7 +232,7 @@ def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], s
 
         if env_wrapper or subproc:
             raise ValueError("per_car runs every train in one process and takes no env_wrapper")
-        options = per_car if isinstance(per_car, dict) else {}  # e.g. {comfort_point_power: 4}
+        options = per_car_options(per_car)  # e.g. {comfort_point_power: 4}
         venv = PerCarVecEnv([lambda: gym.make(f"monorail_env:{env_id}", **env_kwargs) for _ in range(n_envs)],
                             **options)
         venv.seed(seed)
@@ -805,6 +816,7 @@ class SB3Policy:
         #: What it was trained on (``training_conditions``): ``bind`` warns outside them.
         self.training_conditions = training_conditions(self.record, info)
         self._wrapper: Any = None  # the env_wrapper's class, bound to an env (its combined_action)
+        self._base: Any = None  # a per-car policy's law (per_car.residual), bound to an env
         self._slices: CarSlices | None = None
 
     def check_conditions(self, env: Any) -> dict[str, Any]:
@@ -837,6 +849,8 @@ class SB3Policy:
             from ..envs.per_car import CarSlices
 
             self._slices = CarSlices(env.unwrapped)
+            action_base = per_car_options(self.record["per_car"]).get("action_base")
+            self._base = action_base(env) if action_base is not None else None
         want = self.model.observation_space.shape
         got = (self._slices.n_obs,) if self._slices is not None else env.observation_space.shape
         if self._wrapper is None and got != want:
@@ -853,7 +867,10 @@ class SB3Policy:
                 x = self.norm.normalize_obs(per_car_obs) if self.norm is not None else per_car_obs
                 return self.model.predict(x, deterministic=deterministic)[0]
 
-            return per_car_policy_action(car_actions, self._slices, np.asarray(obs, dtype=np.float32)), None
+            action = per_car_policy_action(car_actions, self._slices, np.asarray(obs, dtype=np.float32))
+            if self._base is not None:  # the law's action plus the cars' residual
+                action = self._base.combined_action(np.asarray(obs, dtype=float), action)
+            return action, None
         x = self.norm.normalize_obs(obs) if self.norm is not None else obs
         action, _ = self.model.predict(x, deterministic=deterministic)
         if self._wrapper is not None:
@@ -862,7 +879,9 @@ class SB3Policy:
 
     def reset(self) -> None:
         if self._wrapper is not None:
-            self._wrapper.base.reset()
+            self._wrapper.combiner.reset()
+        if self._base is not None:
+            self._base.reset()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -234,10 +234,14 @@ class PerCarVecEnv(VecEnv):
     ``comfort_point_power``: ``car_rewards``' ``point_power``. ``comfort_relative``: each car's
     comfort terms relative to its passive twin's ride over the episode so far (``reward.RelativeComfort``),
     so that per-cent changes weigh alike at every speed and beam class (the learner's reward only:
-    ``info`` and the env's own reward keep their semantics)."""
+    ``info`` and the env's own reward keep their semantics). ``action_base``: a factory called with
+    each train, whose object (``reset()``, ``combined_action(train_obs, joined_actions)``) turns the
+    cars' joined actions into the train's, e.g. a classical law plus the agents' residual
+    (``agents.residual.per_car_law_residual``); None: the cars' actions are the train's."""
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None,
-                 comfort_point_power: float = 1.0, comfort_relative: bool = False):
+                 comfort_point_power: float = 1.0, comfort_relative: bool = False,
+                 action_base: Callable[[MonorailTrainEnv], Any] | None = None):
         self.comfort_point_power = checked_point_power(comfort_point_power)
         if not isinstance(comfort_relative, bool | np.bool_):
             raise ValueError(f"comfort_relative = {comfort_relative!r}: expected True (each car's comfort relative "
@@ -252,6 +256,8 @@ class PerCarVecEnv(VecEnv):
         self.n_cars = n_cars
         self._relative = [RelativeComfort(n_cars, self.comfort_point_power) for _ in self.trains] \
             if comfort_relative else None
+        self._bases = [action_base(t) for t in self.trains] if action_base is not None else None
+        self._train_obs: list[np.ndarray | None] = [None] * len(self.trains)  # what each base acts on
         s = self.slices[0]
         super().__init__(len(self.trains) * n_cars,
                          spaces.Box(-np.inf, np.inf, shape=(s.n_obs,), dtype=np.float32),
@@ -269,6 +275,7 @@ class PerCarVecEnv(VecEnv):
         for i, (env, sl) in enumerate(zip(self.trains, self.slices, strict=True)):
             obs, _ = env.reset(seed=self._seeds[i], options=options[i])
             self._seeds[i] = None
+            self._restart_base(i, obs)
             out.append(sl.split_obs(obs))
             if self._relative is not None:
                 self._relative[i].reset()
@@ -277,12 +284,27 @@ class PerCarVecEnv(VecEnv):
         self._lengths[:] = 0
         return np.concatenate(out)
 
+    def _restart_base(self, i: int, obs: np.ndarray) -> None:
+        """Train ``i``'s first observation of an episode, and its action base started afresh."""
+        if self._bases is not None:
+            self._bases[i].reset()
+            self._train_obs[i] = obs
+
+    def train_actions(self, actions: np.ndarray) -> list[np.ndarray]:
+        """Each train's action from the cars' (``(n_trains, n_cars, n_act)``), through the action base."""
+        joined = [sl.join_actions(a) for sl, a in zip(self.slices, actions, strict=True)]
+        if self._bases is None:
+            return joined
+        if any(o is None for o in self._train_obs):
+            raise RuntimeError("PerCarVecEnv: call reset() before step()")
+        return [b.combined_action(o, a) for b, o, a in zip(self._bases, self._train_obs, joined, strict=True)]
+
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions, dtype=np.float32).reshape(len(self.trains), self.n_cars, -1)
 
     def step_wait(self):
         obs_out, rew_out, done_out, infos = [], [], [], []
-        results = self._stepper.step([sl.join_actions(a) for sl, a in zip(self.slices, self._actions, strict=True)])
+        results = self._stepper.step(self.train_actions(self._actions))
         ended = [i for i, r in enumerate(results) if r[2] or r[3]]
         fresh = dict(zip(ended, self._stepper.map(lambda i: self.trains[i].reset(seed=self._seeds[i]), ended),
                          strict=True))
@@ -308,9 +330,12 @@ class PerCarVecEnv(VecEnv):
                     if c == 0:
                         ci["episode_summary"] = info.get("episode_summary")
                 car_infos.append(ci)
+            if self._bases is not None:
+                self._train_obs[i] = obs
             if done:
                 obs, _ = fresh[i]
                 self._seeds[i] = None
+                self._restart_base(i, obs)
                 per = sl.split_obs(obs)
                 self._returns[rows] = 0.0
                 self._lengths[rows] = 0
