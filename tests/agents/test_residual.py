@@ -54,3 +54,105 @@ def test_residual_on_the_lateral_dampers_only():
     np.testing.assert_array_equal(combined[~lateral], base[~lateral])  # the law alone on the others
     with pytest.raises(ValueError, match="residual_dampers = 'roll'"):
         ResidualWrapper(_env(), residual_dampers="roll")
+
+
+# --- one agent per car correcting the law (PerCarVecEnv's action base, per_car.residual) ---------------
+
+PER_CAR_KWARGS = {**REQUIRED_ENV_KWARGS, "episode_duration": 0.3, "track_class": "B"}
+
+
+def _train_env():
+    return gym.make("monorail_env:MonorailTrain-v1", **PER_CAR_KWARGS)
+
+
+def _per_car_venv(residual: dict):
+    from monorail_env.agents.train import per_car_options
+    from monorail_env.envs.per_car import PerCarVecEnv
+
+    return PerCarVecEnv([_train_env], **per_car_options({"residual": residual}))
+
+
+def test_per_car_zero_residual_is_the_law_across_episodes():
+    """Zero residuals on every car ride exactly as the law on a plain env, through an episode's end
+    (the law started afresh with the new episode, as a fresh ClassicalPolicy is)."""
+    venv = _per_car_venv({"law": "modal_skyhook"})
+    venv.seed(11)
+    obs = venv.reset()
+    reference = _train_env()
+    ref_obs, _ = reference.reset(seed=11)
+    law = ClassicalPolicy(reference, "modal_skyhook")
+    zero = np.zeros((venv.num_envs, *venv.action_space.shape), np.float32)
+    ended = 0
+    for _ in range(45):  # the 0.3 s episode is 30 steps: one end on the way, then 15 steps of the next
+        obs, _, dones, _ = venv.step(zero)
+        ref_obs, _, terminated, truncated, _ = reference.step(law.predict(ref_obs)[0])
+        assert bool(dones[0]) == (terminated or truncated)
+        if terminated or truncated:
+            ended += 1
+            ref_obs, _ = reference.reset()  # the vec env resets unseeded too: the same next beam
+            law = ClassicalPolicy(reference, "modal_skyhook")
+        np.testing.assert_array_equal(obs, venv.slices[0].split_obs(ref_obs))
+    assert ended == 1
+
+
+def test_per_car_residual_adds_each_cars_scaled_action_on_its_own_dampers():
+    venv = _per_car_venv({"law": "modal_skyhook", "residual_scale": 0.25})
+    venv.seed(3)
+    venv.reset()
+    base = venv._bases[0]
+    law_action = copy.deepcopy(base.base).predict(venv._train_obs[0])[0]  # the law's filters keep their state
+    rng = np.random.default_rng(0)
+    cars = rng.uniform(-2.0, 2.0, (1, venv.n_cars, venv.action_space.shape[0])).astype(np.float32)
+    got = venv.train_actions(cars)[0]
+    expected = np.clip(law_action + 0.25 * venv.slices[0].join_actions(np.clip(cars[0], -1, 1)), -1, 1)
+    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-7)
+    assert not np.allclose(got, law_action)
+
+
+@pytest.mark.parametrize(("residual", "match"), [
+    ({"law": "modal_skyhook", "scale": 0.5}, r"per_car.residual\['scale'\]: unknown key"),
+    ({"residual_scale": 0.5}, "needs 'law'"),
+    ({"law": "modal_skyhook", "residual_scale": 3.0}, "residual_scale = 3.0"),
+    ({"law": "sky"}, "law = 'sky'"),
+    ("modal_skyhook", "expected a mapping"),
+])
+def test_per_car_residual_refuses_bad_options_by_name(residual, match):
+    with pytest.raises(ValueError, match=match):
+        _per_car_venv(residual)
+
+
+def test_a_per_car_residual_policy_evaluates_as_law_plus_its_cars_actions(tmp_path):
+    """A run folder of a per-car residual policy (as ``monorail train`` writes it) loads as an
+    ``SB3Policy`` whose action on a plain env is the law's plus the scaled per-car model actions."""
+    import json
+
+    from stable_baselines3 import PPO
+
+    from monorail_env.agents.train import SB3Policy
+
+    residual = {"law": "modal_skyhook", "residual_scale": 0.5}
+    venv = _per_car_venv(residual)
+    model = PPO("MlpPolicy", venv, seed=0, n_steps=16, batch_size=16, device="cpu",
+                policy_kwargs={"log_std_init": 0.0})
+    with torch_no_grad():
+        model.policy.action_net.bias.fill_(0.3)  # a residual that is clearly not zero
+    model.save(tmp_path / "model.zip")
+    (tmp_path / "env_kwargs.json").write_text(json.dumps(
+        {"env_id": "MonorailTrain-v1", "env_kwargs": PER_CAR_KWARGS, "per_car": {"residual": residual}}))
+    policy = SB3Policy(tmp_path)
+    env = _train_env()
+    obs, _ = env.reset(seed=4)
+    policy.bind(env)
+    law = ClassicalPolicy(env, "modal_skyhook")
+    for _ in range(3):
+        action = policy.predict(obs)[0]
+        cars = model.predict(policy._slices.split_obs(obs), deterministic=True)[0]
+        expected = np.clip(law.predict(obs)[0] + 0.5 * policy._slices.join_actions(np.clip(cars, -1, 1)), -1, 1)
+        np.testing.assert_allclose(action, expected, rtol=1e-6, atol=1e-7)
+        obs, *_ = env.step(action)
+
+
+def torch_no_grad():
+    import torch
+
+    return torch.no_grad()
