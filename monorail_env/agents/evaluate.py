@@ -89,7 +89,7 @@ from .train import (
 EVAL_SEED_BASE = 2_000_000
 HEADLINE = ("sperling_vertical", "sperling_lateral", "iso2631_vertical_rms_mps2", "iso2631_lateral_rms_mps2",
             "d2_max", "mean_damper_power_W")
-POLICY_KINDS = ("ppo", "sac")
+POLICY_KINDS = ("ppo", "sac", "tqc")
 
 
 @dataclass(frozen=True)

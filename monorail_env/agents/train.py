@@ -1,4 +1,4 @@
-"""``monorail train --algo ppo|sac --env <id>``: train an SB3 agent on a monorail environment.
+"""``monorail train --algo ppo|sac|tqc --env <id>``: train an SB3 agent on a monorail environment.
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` keyed by env id, in the
 rl-baselines3-zoo format (so ``python -m rl_zoo3.train --gym-packages monorail_env ...`` reads the
@@ -36,12 +36,14 @@ import yaml
 from ..resources import packaged_hyperparams
 
 if TYPE_CHECKING:  # stable-baselines3 and torch are imported where used: `import monorail_env` stays light
-    from stable_baselines3 import PPO, SAC
+    from stable_baselines3 import SAC
     from stable_baselines3.common.vec_env import VecEnv
 
     from ..envs.per_car import CarSlices
 
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "tqc")
+#: The off-policy ones (a replay buffer, saved beside each checkpoint; ``actor_init`` applies).
+OFF_POLICY_ALGOS = ("sac", "tqc")
 #: Seeds of the evaluation episodes start here: never used for training (held out).
 EVAL_SEED_OFFSET = 1_000_000
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm's constructor.
@@ -494,7 +496,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
             saved = VecNormalize.load(str(ckpt_dir / f"{prefix}_vecnormalize_{steps_done}_steps.pkl"), env.venv)
             env.obs_rms, env.ret_rms = saved.obs_rms, saved.ret_rms
         buffer = ckpt_dir / f"{prefix}_replay_buffer_{steps_done}_steps.pkl"
-        if algo == "sac" and buffer.is_file():
+        if algo in OFF_POLICY_ALGOS and buffer.is_file():
             cast("SAC", model).load_replay_buffer(buffer)
         if (state / "wall_time_s").is_file():
             wall_before = float((state / "wall_time_s").read_text())
@@ -523,7 +525,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
                                n_eval_episodes=eval_episodes, eval_freq=max(1, eval_freq // n),
                                best_model_save_path=str(stage), log_path=str(stage), deterministic=True, verbose=0),
         WallClock(save_freq=max(1, save_freq // n), save_path=str(ckpt_dir), name_prefix=prefix,
-                  save_vecnormalize=bool(normalize), save_replay_buffer=algo == "sac"),
+                  save_vecnormalize=bool(normalize), save_replay_buffer=algo in OFF_POLICY_ALGOS),
     ]
     lagrangian = _lagrangian(hp, env_kwargs, state / "lagrangian.csv", agents_per_episode)
     callbacks += lagrangian
@@ -586,7 +588,8 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     log_std = float(actor_init["log_std"])
     actor = getattr(model, "actor", None)
     if actor is None or not hasattr(actor, "mu") or not isinstance(getattr(actor, "log_std", None), torch.nn.Linear):
-        raise ValueError(f"actor_init = {actor_init!r}: only SAC's (non-gSDE) actor has a mean and a log-std layer")
+        raise ValueError(f"actor_init = {actor_init!r}: only SAC's and TQC's (non-gSDE) actor has a mean and a "
+                         "log-std layer")
     if not (np.isfinite(log_std) and -20.0 <= log_std <= 2.0):
         raise ValueError(f"actor_init.log_std = {log_std!r}: must lie in SAC's clip range [-20, 2]")
     with torch.no_grad():
@@ -641,11 +644,21 @@ def _copy_records(state: Path, stage: Path) -> None:
             shutil.copy2(state / record, stage / record)
 
 
-def _algorithm(algo: str) -> type[PPO] | type[SAC]:
-    """The SB3 class that trains ``algo`` ("ppo" or "sac")."""
+def _algorithm(algo: str) -> Any:
+    """The class that trains ``algo``: SB3's PPO or SAC, or sb3-contrib's TQC (truncated quantile
+    critics, Kuznetsov et al. 2020: SAC whose critics' top quantiles are dropped against the
+    overestimation that made SAC drift here; the ``contrib`` extra)."""
     import stable_baselines3 as sb3
 
-    classes: dict[str, type[PPO] | type[SAC]] = {"ppo": sb3.PPO, "sac": sb3.SAC}
+    if algo == "tqc":
+        try:
+            from sb3_contrib import TQC
+        except ImportError as exc:  # pragma: no cover - exercised only without the extra
+            raise ValueError("algo = 'tqc' needs sb3-contrib: pip install 'monorail-env[contrib]'") from exc
+        return TQC
+    classes: dict[str, Any] = {"ppo": sb3.PPO, "sac": sb3.SAC}
+    if algo not in classes:
+        raise ValueError(f"algo = {algo!r}: allowed values are {list(ALGOS)}")
     return classes[algo]
 
 

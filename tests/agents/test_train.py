@@ -200,3 +200,44 @@ def test_actor_init_starts_sac_at_action_zero_with_the_set_spread():
         initialise_actor_at_zero(model, -2.0)
     with pytest.raises(ValueError, match="only SAC"):
         initialise_actor_at_zero(PPO("MlpPolicy", "Pendulum-v1", device="cpu"), {"log_std": -2.0})
+
+
+
+def test_actor_init_starts_tqc_at_action_zero():
+    """TQC's actor has SAC's mean and log-std layers: ``actor_init`` starts it at action 0 as well."""
+    from sb3_contrib import TQC
+
+    from monorail_env.agents.train import initialise_actor_at_zero
+
+    model = TQC("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", policy_kwargs={"n_quantiles": 5})
+    obs = np.random.default_rng(1).normal(size=(8, 3)).astype(np.float32)
+    assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 1e-3
+    initialise_actor_at_zero(model, {"log_std": -2.0})
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+
+
+@pytest.mark.slow
+def test_tqc_trains_saves_its_buffer_and_reloads(tmp_path):
+    """``--algo tqc`` (sb3-contrib): a short run writes the replay buffer beside each checkpoint, and
+    ``SB3Policy`` reloads it as a TQC whose deterministic actions repeat."""
+    import yaml
+    from sb3_contrib import TQC
+
+    conf = tmp_path / "tqc.yml"
+    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
+        "n_envs": 1, "n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64, "batch_size": 32,
+        "buffer_size": 1000, "actor_init": {"log_std": -2.0}, "top_quantiles_to_drop_per_net": 2,
+        "policy_kwargs": "dict(net_arch=[16, 16], n_quantiles=5)"}}))
+    out = tmp_path / "tqc"
+    info = train("tqc", "MonorailSingleCar-v0", out, seed=1, conf_file=str(conf), eval_freq=128, eval_episodes=1,
+                 save_freq=128, progress=False, extra_env_kwargs={"episode_duration": 1.0})
+    assert info["algo"] == "tqc" and info["timesteps"] == 256
+    assert list((out / "checkpoints").glob("*replay_buffer*"))
+    policy = SB3Policy(out)
+    assert isinstance(policy.model, TQC)
+    record = json.loads((out / "env_kwargs.json").read_text())
+    env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
+    obs, _ = env.reset(seed=123)
+    action = policy.predict(obs)[0]
+    assert env.action_space.contains(action.astype(np.float32))
+    np.testing.assert_array_equal(action, SB3Policy(out).predict(obs)[0])
