@@ -275,7 +275,8 @@ def _unknown_controller(controller: str) -> ValueError:
 
     return ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, {fixed.ACTIVE_ORACLE}, "
                       f"one of {list(laws.LAWS)} "
-                      "(optionally with @true), ppo:<folder>, sac:<folder>, ppo:default or sac:default")
+                      "(optionally with @true), ppo:<folder>, sac:<folder>, tqc:<folder>, ppo:default or "
+                      "sac:default, each optionally as guarded:<controller> (the D2 safety layer, agents/safety.py)")
 
 
 def run_env_id(controller: str, scenario: Scenario) -> tuple[str | None, str]:
@@ -283,8 +284,10 @@ def run_env_id(controller: str, scenario: Scenario) -> tuple[str | None, str]:
     controller runs the scenario's id (the LQR oracle straight tracks only), a policy the scenario's
     family in the version it was trained on, where its train length fits (a per-car policy: any)."""
     from . import fixed
+    from .safety import split_guarded
 
     _check_env_id(scenario.env_id)
+    controller = split_guarded(controller)[0]  # the guard runs where its controller does
     if fixed.is_fixed(controller):
         if controller in fixed.ORACLES:
             from ..config.loader import read_config
@@ -337,10 +340,12 @@ def _env_kwargs(controller: str, scenario: Scenario, duration_s: float) -> tuple
     every controller rides the same window for the same seed), a policy from another family with
     the line's extra observations off (LINE_OBSERVATIONS_OFF)."""
     from . import fixed
+    from .safety import split_guarded
 
     env_id, why = run_env_id(controller, scenario)
     if env_id is None:
         raise ValueError(f"controller {controller!r} does not apply to {scenario.env_id}: {why}")
+    controller, guarded = split_guarded(controller)
     line = is_line(env_id)
     kwargs: dict[str, Any] = {"episode_duration": duration_s}
     if line:
@@ -350,6 +355,8 @@ def _env_kwargs(controller: str, scenario: Scenario, duration_s: float) -> tuple
         kwargs.update(speed_kmh=scenario.speed_kmh, track_class=scenario.track_class, load_case=scenario.load_case)
     if fixed.is_fixed(controller):
         kwargs.update(fixed.env_kwargs_for(controller))
+        if guarded:  # the guard's sensor (a policy's env has it from training or refuses the guard)
+            kwargs["observe_stabilizing_imbalance"] = True
     else:
         record = _policy_record(controller)[1]
         own = conditions_of_kwargs(env_id, {})  # the scenario's track and train, not the training env's
@@ -408,7 +415,9 @@ def run_episode(controller: str, scenario: Scenario, seed: int, duration_s: floa
     warns (``OutOfTrainingConditionsWarning``); its torch runs on one thread meanwhile.
     ``env_kwargs`` adds env settings the scenario does not name (e.g. ``wind``), over the
     controller's own; the scenario's speed, class, load and track stay the scenario's."""
-    with one_torch_thread() if _policy_kind(controller) else contextlib.nullcontext():
+    from .safety import split_guarded
+
+    with one_torch_thread() if _policy_kind(split_guarded(controller)[0]) else contextlib.nullcontext():
         return _run_episode(controller, scenario, seed, duration_s, record_psd, gains, env_kwargs)
 
 
@@ -419,23 +428,27 @@ def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: flo
     import monorail_env  # noqa: F401
 
     from . import fixed
+    from .safety import D2Guard, GuardedPolicy, load_guard_settings, split_guarded
 
     env_id, kwargs = _env_kwargs(controller, scenario, duration_s)
+    inner, guarded = split_guarded(controller)
     owned = sorted(set(extra or {}) & {"speed_kmh", "track_class", "load_case", "track", "episode_duration"})
     if owned:
         raise ValueError(f"env_kwargs: {owned[0]!r} is the scenario's (Scenario and duration_s set it)")
     kwargs.update(extra or {})
     spec: Any = f"monorail_env:{env_id}"
-    if _line_policy_off_line(controller, env_id):
+    if _line_policy_off_line(inner, env_id):
         spec = dataclasses.replace(gym.spec(env_id), entry_point=TRACK_PREVIEW_ENTRY_POINT)
     env = gym.make(spec, max_episode_steps=-1, **kwargs)
     try:
         obs, reset_info = env.reset(seed=seed)  # a line: the window start drawn from the seed alone
-        if fixed.is_fixed(controller):
-            policy = fixed.make_policy(controller, env, gains=gains)
+        if fixed.is_fixed(inner):
+            policy = fixed.make_policy(inner, env, gains=gains)
         else:
-            policy = _load_policy(controller)
+            policy = _load_policy(inner)
             policy.bind(env)  # refuses an observation that does not fit; warns outside the training conditions
+        if guarded:
+            policy = GuardedPolicy(policy, D2Guard(env, **load_guard_settings()))
         out = _ride(controller, scenario, env_id, env, policy, obs, seed, record_psd)
         for row in out["rows"]:
             row["window_start_m"] = float(reset_info.get("window_start_m", math.nan))
@@ -499,7 +512,11 @@ def _inputs_digest(controller: str) -> str:
     """What a controller's episodes depend on besides the job: a policy folder's or the gains' bytes."""
     from ..resume import file_digest
     from .classical import gains_file
+    from .safety import safety_file, split_guarded
 
+    controller, guarded = split_guarded(controller)
+    if guarded:
+        return file_digest(safety_file()) + _inputs_digest(controller)
     if _policy_kind(controller):
         return file_digest(_policy_record(controller)[0])
     if controller.split("@")[0] in laws.LAWS:
@@ -551,9 +568,11 @@ def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int]
     for (ctrl, why), where in skipped.items():
         ids = ", ".join(dict.fromkeys(sc.env_id for sc in where))
         print(f"skipped: {ctrl} on {ids} ({len(where)} scenario{'s' if len(where) > 1 else ''}): {why}")
+    from .safety import split_guarded
+
     for ctrl in controllers:
-        if _policy_kind(ctrl):
-            _warn_outside_training(ctrl, runs[ctrl])
+        if _policy_kind(split_guarded(ctrl)[0]):
+            _warn_outside_training(split_guarded(ctrl)[0], runs[ctrl])
     psd_jobs = []
     if scenarios:
         psd_sc = scenarios[0]
