@@ -28,6 +28,11 @@ from ..names import parse_damper_name
 from ..resources import packaged_gains_file
 from . import laws
 
+#: Action modes whose action is a force added to the passive damper's: a law's desired force is
+#: commanded there as its difference to the passive damper's force at the measured velocity
+#: ("active": the actuator beside the damper, issue 29; "passive_offset": the semi-active damper
+#: realises passive + offset, with the passive part at the instant's velocity, not the last sample's).
+OFFSET_MODES = ("active", "passive_offset")
 #: Env kwargs a classical policy needs (merged into whatever else the scenario sets).
 REQUIRED_ENV_KWARGS = {"action_mode": "force", "observe_damper_state": True, "observe_velocity_estimate": True}
 
@@ -191,7 +196,10 @@ class ClassicalPolicy:
             raise ValueError(f"velocities = {self.velocities!r}: allowed values are 'estimated', 'true'")
         env = self.env.unwrapped
         for key, value in required_env_kwargs(self.law).items():
-            if env.config.get(key, getattr(env, key, None)) != value:
+            have = env.config.get(key, getattr(env, key, None))
+            if key == "action_mode" and value == "force" and have == "passive_offset":
+                continue  # the same force as an offset on the passive damper's (OFFSET_MODES)
+            if have != value:
                 raise ValueError(f"the env needs {key}={value!r} for the classical policy {self.law!r} (see "
                                  "required_env_kwargs)")
         self.gains = self.gains or load_gains()[self.law]
@@ -260,7 +268,7 @@ class ClassicalPolicy:
         # active mode's action is an offset on the passive damper's force (issue 29 §2): its law per slot
         from ..physics.kernel import DF_BLOW, DF_C, DF_POST
 
-        self._active = env.config["action_mode"] == "active"
+        self._active = env.config["action_mode"] in OFFSET_MODES
         self._passive_law = sim.tables.damp_f[self._ctrl_rows][:, [DF_C, DF_BLOW, DF_POST]]
 
     @property
