@@ -8,7 +8,8 @@ change against passive), ``sperling_vs_speed.png`` and ``psd_passive_vs_active.p
 
 Controllers: ``passive`` (the hydraulic dampers), ``mr_off`` (MR dampers at zero current), any law
 of ``monorail_env.agents.laws.LAWS`` (classical, from the vehicle's own sensors; add ``@true`` for
-the simulator's exact velocities, an upper bound), ``lqr_oracle`` (the full-state clipped-optimal
+the simulator's exact velocities, an upper bound, or ``@offset`` for its force commanded as an
+offset on the passive damper's), ``lqr_oracle`` (the full-state clipped-optimal
 LQR of ``agents/oracle.py``: the simulator's exact state, so an upper reference, not deployable;
 straight tracks only, skipped on a curve and a line), ``ppo:<folder>`` / ``sac:<folder>`` (a run folder
 written by ``monorail train``; ``ppo:default`` and ``sac:default`` are the shipped defaults that
@@ -275,7 +276,7 @@ def _unknown_controller(controller: str) -> ValueError:
 
     return ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, {fixed.ACTIVE_ORACLE}, "
                       f"one of {list(laws.LAWS)} "
-                      "(optionally with @true), ppo:<folder>, sac:<folder>, tqc:<folder>, ppo:default or "
+                      "(optionally with @true or @offset), ppo:<folder>, sac:<folder>, tqc:<folder>, ppo:default or "
                       "sac:default, each optionally as guarded:<controller> (the D2 safety layer, agents/safety.py)")
 
 

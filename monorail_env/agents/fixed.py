@@ -1,7 +1,8 @@
 """Non-learned controllers by name, for evaluations and the lines beside learning curves.
 
 ``passive`` (the hydraulic dampers), ``mr_off`` (MR dampers at zero current), a law of
-``laws.LAWS`` (``@true`` for the simulator's exact velocities) and ``lqr_oracle`` (the full-state
+``laws.LAWS`` (``@true`` for the simulator's exact velocities; ``@offset`` commanding its force as an
+offset on the passive damper's, ``action_mode="passive_offset"``) and ``lqr_oracle`` (the full-state
 clipped-optimal LQR of ``oracle.py``: reads the exact state, an upper reference), and for the force
 actuators of ``action_mode="active"`` (issue 29 §2) ``lqr_oracle_active`` (the same LQR without the
 dissipativity clip) and the active law ``skyhook_active``. One place says
@@ -19,6 +20,10 @@ ORACLE = "lqr_oracle"
 #: The active oracle (issue 29 §2): the same design on the force actuators, unclipped.
 ACTIVE_ORACLE = "lqr_oracle_active"
 ORACLES = (ORACLE, ACTIVE_ORACLE)
+#: A law's options after "@": the simulator's exact velocities, or its force as an offset on the
+#: passive damper's (the passive part at the instant's velocity: on the development seeds it rides
+#: better on both axes than the force command, docs/control_operating_range.md).
+LAW_OPTIONS = ("true", "offset")
 
 
 def is_fixed(controller: str) -> bool:
@@ -40,10 +45,18 @@ def env_kwargs_for(controller: str) -> dict[str, Any]:
         return {**ORACLE_KWARGS, "observe_damper_state": True}
     if controller == ACTIVE_ORACLE:
         return {**ACTIVE_ENV_KWARGS, "observe_damper_state": True}
-    if controller.split("@")[0] in laws.LAWS:
-        return required_env_kwargs(controller.split("@")[0])
+    name, at, option = controller.partition("@")
+    if name in laws.LAWS:
+        if at and option not in LAW_OPTIONS:
+            raise ValueError(f"controller {controller!r}: a law's option is one of {['@' + o for o in LAW_OPTIONS]}")
+        kwargs = required_env_kwargs(name)
+        if option == "offset":
+            if kwargs["action_mode"] != "force":
+                raise ValueError(f"controller {controller!r}: @offset is for the semi-active laws; {name} is active")
+            kwargs["action_mode"] = "passive_offset"
+        return kwargs
     raise ValueError(f"controller {controller!r}: use passive, mr_off, {ORACLE}, {ACTIVE_ORACLE} or one of "
-                     f"{list(laws.LAWS)} (optionally with @true)")
+                     f"{list(laws.LAWS)} (optionally with @true or @offset)")
 
 
 #: Oracle designs already made in this process, by what they depend on (design_lqr takes ~2 s).

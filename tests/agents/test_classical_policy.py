@@ -137,3 +137,36 @@ def test_the_gains_file_gives_every_law_its_gains():
     for law, groups in REQUIRED_GAINS.items():
         for group, keys in groups.items():
             assert set(keys) <= set(data[law][group]), (law, group)
+
+
+def test_a_law_at_offset_commands_its_force_less_the_passive_dampers():
+    """``<law>@offset``: the env in passive_offset mode, and each command the law's desired force less
+    the hydraulic damper's force at the measured velocity (so the damper realises the law's force
+    with its passive part at the instant's velocity); bad options are refused by name."""
+    import copy
+
+    from monorail_env.agents import fixed
+    from monorail_env.agents.classical import passive_damper_force_N
+    from monorail_env.physics.kernel import DF_BLOW, DF_C, DF_POST
+
+    kwargs = fixed.env_kwargs_for("modal_skyhook@offset")
+    assert kwargs["action_mode"] == "passive_offset"
+    assert fixed.env_kwargs_for("modal_skyhook")["action_mode"] == "force"
+    env = gym.make("monorail_env:MonorailTrain-v1", episode_duration=0.5, **kwargs)
+    obs, _ = env.reset(seed=2)
+    policy = fixed.make_policy("modal_skyhook@offset", env)
+    u = env.unwrapped
+    rows = [u.simulator.damper_names.index(n) for n in u.action_names]
+    c, blow, post = u.simulator.tables.damp_f[rows][:, [DF_C, DF_BLOW, DF_POST]].T
+    scale = np.asarray(u.force_scale_N, dtype=float)
+    for _ in range(20):
+        desired = copy.deepcopy(policy).desired_force(obs)  # the law's state advances once, in predict
+        v = obs[u.observation_structure["damper_velocity"]]
+        action = policy.predict(obs)[0]
+        want = np.clip((desired - passive_damper_force_N(v, c, blow, post)) / scale, -1, 1)
+        np.testing.assert_allclose(action, want, rtol=1e-5, atol=1e-6)
+        obs, *_ = env.step(action)
+    with pytest.raises(ValueError, match="a law's option is one of"):
+        fixed.env_kwargs_for("modal_skyhook@fast")
+    with pytest.raises(ValueError, match="@offset is for the semi-active laws"):
+        fixed.env_kwargs_for("skyhook_active@offset")
