@@ -37,7 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for sc, seed, ctrl in tqdm(jobs, desc="law_action_mode: episodes"):
         for r in run_episode(ctrl, sc, seed, own_duration_s(sc.env_id, sc.speed_kmh))["rows"]:
-            rows.append({"scenario": f"{sc.env_id} {sc.speed_kmh:g} km/h {sc.track_class} {sc.load_case}",
+            speed = "the line's profile" if sc.speed_kmh < 0 else f"{sc.speed_kmh:g} km/h"  # a line: no set speed
+            rows.append({"scenario": f"{sc.env_id} {speed} {sc.track_class} {sc.load_case}",
                          "seed": seed, **{k: r[k] for k in ("controller", "car", "sperling_lateral",
                                                            "sperling_vertical", "d2_max")}})
     df = pd.DataFrame(rows)
