@@ -736,7 +736,8 @@ def _parser() -> argparse.ArgumentParser:
     from ..analysis.engines import ENGINES
 
     parser = argparse.ArgumentParser(prog="monorail evaluate", description=__doc__.splitlines()[0].replace("``", ""))
-    parser.add_argument("--controllers", default="passive,mr_off,skyhook,groundhook,hybrid,add,sh_add,modal_skyhook",
+    parser.add_argument("--controllers", default="passive,mr_off,skyhook,groundhook,hybrid,add,sh_add,modal_skyhook,"
+                                                 "modal_skyhook@offset",
                         help="comma-separated controllers (see the module help), e.g. passive,skyhook,ppo:default")
     parser.add_argument("--grid", choices=list(GRIDS), default=None,
                         help="quick: MonorailTrain-v0, 80 km/h, class B, AW0; full (default): MonorailTrain-v0 and "
