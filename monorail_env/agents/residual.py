@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..names import parse_damper_name
-from .classical import ClassicalPolicy
+from .classical import OFFSET_MODES, ClassicalPolicy
 
 #: Which dampers the learned residual acts on.
 RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
@@ -36,16 +36,32 @@ class LawResidual:
 
     def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,
                  velocities: str = "estimated", gains: dict[str, dict[str, float]] | None = None,
-                 residual_dampers: str = "all") -> None:
+                 residual_dampers: str = "all", law_dampers: str = "all", full_width: bool = False) -> None:
+        """``law_dampers``: where the law acts (elsewhere its action is 0: the passive damper in the
+        offset modes, so only they allow a subset); ``full_width``: the residual given comes as one
+        value per controlled damper (the per-car view's joined actions), of which those of
+        ``residual_dampers`` are used."""
         if not 0.0 < float(residual_scale) <= 2.0:
             raise ValueError(f"residual_scale = {residual_scale!r}: must be in (0, 2]")
-        if residual_dampers not in RESIDUAL_DAMPERS:
-            raise ValueError(f"residual_dampers = {residual_dampers!r}: allowed values are {list(RESIDUAL_DAMPERS)}")
+        for name, value in (("residual_dampers", residual_dampers), ("law_dampers", law_dampers)):
+            if value not in RESIDUAL_DAMPERS:
+                raise ValueError(f"{name} = {value!r}: allowed values are {list(RESIDUAL_DAMPERS)}")
         names = env.unwrapped.action_names  # type: ignore[attr-defined]  # a MonorailTrainEnv under the wrappers
-        self.residual_index = np.array([i for i, n in enumerate(names) if residual_dampers == "all"
-                                        or (residual_dampers == "lateral") == _is_lateral(n)], dtype=int)
+
+        def subset(which: str) -> np.ndarray:
+            return np.array([i for i, n in enumerate(names) if which == "all"
+                             or (which == "lateral") == _is_lateral(n)], dtype=int)
+
+        self.residual_index = subset(residual_dampers)
         if self.residual_index.size == 0:
             raise ValueError(f"residual_dampers = {residual_dampers!r}: none of the controlled dampers {names}")
+        mode = env.unwrapped.config["action_mode"]  # type: ignore[attr-defined]
+        if law_dampers != "all" and mode not in OFFSET_MODES:
+            raise ValueError(f"law_dampers = {law_dampers!r}: needs an action mode whose 0 is the passive damper "
+                             f"({list(OFFSET_MODES)}); the env's is {mode!r}")
+        self.law_mask = np.zeros(len(names), dtype=bool)
+        self.law_mask[subset(law_dampers)] = True
+        self.full_width = bool(full_width)
         self.law, self.residual_scale = law, float(residual_scale)
         self._env, self._gains, self._velocities = env, gains, velocities
         self.base = ClassicalPolicy(env, law, gains=gains, velocities=velocities)
@@ -57,7 +73,10 @@ class LawResidual:
 
     def combined_action(self, obs: np.ndarray, residual: np.ndarray) -> np.ndarray:
         """The env action for the train observation ``obs`` (call once per step: the law's filters advance)."""
-        combined = np.array(self.base.predict(obs)[0], dtype=np.float64)
+        combined = np.where(self.law_mask, np.asarray(self.base.predict(obs)[0], dtype=np.float64), 0.0)
+        residual = np.asarray(residual, dtype=np.float64)
+        if self.full_width:
+            residual = residual[self.residual_index]
         combined[self.residual_index] += self.residual_scale * np.clip(residual, -1.0, 1.0)
         return np.clip(combined, -1.0, 1.0).astype(np.float32)
 
@@ -73,11 +92,12 @@ def per_car_law_residual(options: dict[str, Any]):
         raise ValueError(f"per_car.residual[{unknown[0]!r}]: unknown key; allowed: {list(PER_CAR_RESIDUAL_KEYS)}")
     if "law" not in options:
         raise ValueError(f"per_car.residual = {options!r}: needs 'law' (one of the classical laws)")
-    return lambda train: LawResidual(train, residual_dampers="all", **options)
+    return lambda train: LawResidual(train, full_width=True, **options)
 
 
-#: Keys of the per-car view's ``residual`` option.
-PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains")
+#: Keys of the per-car view's ``residual`` option (``residual_dampers`` and ``law_dampers`` as
+#: ``LawResidual``'s: e.g. the law alone on the lateral dampers and the agents alone on the vertical).
+PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains", "residual_dampers", "law_dampers")
 
 
 class ResidualWrapper(gym.Wrapper):
