@@ -156,3 +156,31 @@ def torch_no_grad():
     import torch
 
     return torch.no_grad()
+
+
+def test_per_car_composite_law_on_lateral_dampers_agents_on_vertical():
+    """``law_dampers: lateral`` with ``residual_dampers: vertical`` (scale 1), in passive_offset mode:
+    each car's lateral dampers get the law's action alone, its vertical dampers the agent's alone
+    (the law's vertical action and the agent's lateral outputs unused); in force mode, where 0 is not
+    the passive damper, a law on some dampers only is refused."""
+    from monorail_env.agents.train import per_car_options
+    from monorail_env.envs.per_car import PerCarVecEnv
+
+    kwargs = {**PER_CAR_KWARGS, "action_mode": "passive_offset"}
+    residual = {"law": "modal_skyhook", "residual_scale": 1.0, "law_dampers": "lateral",
+                "residual_dampers": "vertical"}
+    venv = PerCarVecEnv([lambda: gym.make("monorail_env:MonorailTrain-v1", **kwargs)],
+                        **per_car_options({"residual": residual}))
+    venv.seed(8)
+    venv.reset()
+    base = venv._bases[0]
+    law_action = copy.deepcopy(base.base).predict(venv._train_obs[0])[0]
+    cars = np.random.default_rng(1).uniform(-0.9, 0.9, (1, venv.n_cars, venv.action_space.shape[0])).astype(np.float32)
+    got = venv.train_actions(cars)[0]
+    joined = venv.slices[0].join_actions(cars[0])
+    lateral = np.array(["lateral" in n for n in venv.trains[0].action_names])
+    np.testing.assert_allclose(got[lateral], law_action[lateral], rtol=1e-6)
+    np.testing.assert_allclose(got[~lateral], joined[~lateral], rtol=1e-6)
+    assert not np.allclose(law_action[~lateral], joined[~lateral])
+    with pytest.raises(ValueError, match="law_dampers = 'lateral': needs an action mode"):
+        _per_car_venv({"law": "modal_skyhook", "law_dampers": "lateral"})  # force mode
