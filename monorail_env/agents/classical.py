@@ -265,11 +265,9 @@ class ClassicalPolicy:
         self._side_y = np.array(side_y)
         self._ctrl_rows = np.array([sim.damper_names.index(n) for n in names])
         self._scale = np.asarray(env.force_scale_N, dtype=float)
-        # active mode's action is an offset on the passive damper's force (issue 29 §2): its law per slot
-        from ..physics.kernel import DF_BLOW, DF_C, DF_POST
-
+        # the offset modes' action is an offset on the passive damper's force (issue 29 §2): its law per slot
         self._active = env.config["action_mode"] in OFFSET_MODES
-        self._passive_law = sim.tables.damp_f[self._ctrl_rows][:, [DF_C, DF_BLOW, DF_POST]]
+        self._passive_law = controlled_passive_law(env)
 
     @property
     def _gains(self) -> dict[str, dict[str, float]]:
@@ -428,6 +426,17 @@ class ClassicalPolicy:
             v_rel = obs[self.env.unwrapped.observation_structure["damper_velocity"]]
             force = force - passive_damper_force_N(v_rel, *self._passive_law.T)
         return np.clip(force / self._scale, -1.0, 1.0).astype(np.float32), None
+
+
+def controlled_passive_law(env: Any) -> np.ndarray:
+    """Per controlled damper of ``env`` (in its action order), the hydraulic damper's damping (N s/m),
+    blow-off force (N) and post-blow-off ratio: the rows of ``passive_damper_force_N``'s last three
+    arguments (``passive_damper_force_N(v, *law.T)``)."""
+    from ..physics.kernel import DF_BLOW, DF_C, DF_POST
+
+    u = env.unwrapped
+    rows = [u.simulator.damper_names.index(n) for n in u.action_names]
+    return u.simulator.tables.damp_f[rows][:, [DF_C, DF_BLOW, DF_POST]]
 
 
 def passive_damper_force_N(v_rel_mps: np.ndarray, c_Nspm: np.ndarray, blowoff_N: np.ndarray,

@@ -572,8 +572,9 @@ def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int]
     from .safety import split_guarded
 
     for ctrl in controllers:
-        if _policy_kind(split_guarded(ctrl)[0]):
-            _warn_outside_training(split_guarded(ctrl)[0], runs[ctrl])
+        inner = split_guarded(ctrl)[0]
+        if _policy_kind(inner):
+            _warn_outside_training(inner, runs[ctrl])
     psd_jobs = []
     if scenarios:
         psd_sc = scenarios[0]

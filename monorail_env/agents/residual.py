@@ -81,10 +81,15 @@ class LawResidual:
         return np.clip(combined, -1.0, 1.0).astype(np.float32)
 
 
+#: Keys of the per-car view's ``residual`` option (``residual_dampers`` and ``law_dampers`` as
+#: ``LawResidual``'s: e.g. the law alone on the lateral dampers and the agents alone on the vertical).
+PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains", "residual_dampers", "law_dampers")
+
+
 def per_car_law_residual(options: dict[str, Any]):
-    """The per-car view's ``residual`` option (``{law, residual_scale, velocities, gains}``) as
-    ``PerCarVecEnv``'s ``action_base``: a ``LawResidual`` on every damper of each train (a car's agent
-    corrects the law on its own dampers)."""
+    """The per-car view's ``residual`` option (the keys of ``PER_CAR_RESIDUAL_KEYS``) as
+    ``PerCarVecEnv``'s ``action_base``: a ``LawResidual`` on each train that takes the cars' joined
+    actions (``full_width``), so each car's agent acts on its own dampers of ``residual_dampers``."""
     if not isinstance(options, dict):
         raise ValueError(f"per_car.residual = {options!r}: expected a mapping with keys {list(PER_CAR_RESIDUAL_KEYS)}")
     unknown = sorted(set(options) - set(PER_CAR_RESIDUAL_KEYS))
@@ -94,10 +99,6 @@ def per_car_law_residual(options: dict[str, Any]):
         raise ValueError(f"per_car.residual = {options!r}: needs 'law' (one of the classical laws)")
     return lambda train: LawResidual(train, full_width=True, **options)
 
-
-#: Keys of the per-car view's ``residual`` option (``residual_dampers`` and ``law_dampers`` as
-#: ``LawResidual``'s: e.g. the law alone on the lateral dampers and the agents alone on the vertical).
-PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains", "residual_dampers", "law_dampers")
 
 
 class ResidualWrapper(gym.Wrapper):

@@ -30,7 +30,7 @@ import yaml
 
 from .. import names
 from ..config.validation import invalid, number
-from .classical import passive_damper_force_N
+from .classical import controlled_passive_law, passive_damper_force_N
 
 #: The settings of a guard (``agents/safety.yaml``'s ``d2_guard``).
 GUARD_KEYS = ("d2_on", "d2_full", "hold_s")
@@ -89,10 +89,7 @@ class D2Guard:
         self._n_cars = n_cars
         self._dt = float(u.dt)
         if self.mode == "force":
-            from ..physics.kernel import DF_BLOW, DF_C, DF_POST
-
-            rows = [u.simulator.damper_names.index(n) for n in u.action_names]
-            self._passive_law = u.simulator.tables.damp_f[rows][:, [DF_C, DF_BLOW, DF_POST]]
+            self._passive_law = controlled_passive_law(env)
             self._scale = np.asarray(u.force_scale_N, dtype=float)
         self.reset()
 
