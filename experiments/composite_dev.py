@@ -2,52 +2,46 @@
 (``modal_skyhook@offset``), its vertical dampers by ``ppo:default`` (both command an offset on the
 passive damper's force, so one env runs both), against passive, the law and the policy alone.
 
-    python experiments/composite_dev.py --seed-base 4100000 --seeds 2 --out runs/composite_dev
+    python experiments/composite_dev.py --seed-base 4100000 --seeds 2 --out docs/control_operating_range/composite_dev
 
 Why: over the operating range the law rides best laterally and the default PPO best vertically
 (docs/control_operating_range.md); this measures whether the two halves combine before anything
-is trained or shipped. Development seeds only: nothing here is a held-out result. Writes
-``evaluation.csv`` and ``floors.md`` (``agents.floors``' rule), staged and moved in whole.
+is trained or shipped. The composite is the default's run folder with the per-car view's
+``residual`` option (``law_dampers: lateral``, ``residual_dampers: vertical``, scale 1: the law
+alone laterally, the policy's action alone vertically; ``agents/residual.LawResidual``), written to a
+temporary folder and evaluated as any ``ppo:<folder>``. Development seeds only: nothing here is a
+held-out result. Writes ``evaluation.csv`` and ``floors.md`` (``agents.floors``' rule), staged and
+moved in whole.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
+import tempfile
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import pandas as pd
-from tqdm import tqdm
 
 from monorail_env.agents import evaluate
-from monorail_env.agents.classical import ClassicalPolicy
 from monorail_env.agents.floors import paired_change
-from monorail_env.names import parse_damper_name
+from monorail_env.agents.train import policy_folder
 from monorail_env.resume import staged_outputs
 
 POLICY = "ppo:default"
 LABEL = "composite: law lateral, ppo:default vertical"
+#: The per-car view's residual option that makes the composite of the policy (see the module help).
+COMPOSITE = {"law": "modal_skyhook", "residual_scale": 1.0, "law_dampers": "lateral", "residual_dampers": "vertical"}
 
 
-class LateralLawVerticalPolicy:
-    """``ppo:default``'s action on the vertical dampers, the offset law's on the lateral ones."""
-
-    def __init__(self, policy: Any) -> None:
-        self.policy = policy
-        self.law: ClassicalPolicy | None = None
-        self.lateral = np.zeros(0, dtype=bool)
-
-    def bind(self, env: Any) -> None:
-        self.policy.bind(env)
-        self.law = ClassicalPolicy(env, "modal_skyhook")  # the env is in passive_offset mode: the offset law
-        self.lateral = np.array([parse_damper_name(n).kind == "lateral" for n in env.unwrapped.action_names])
-
-    def predict(self, obs: np.ndarray, *args: Any, **kwargs: Any) -> tuple[np.ndarray, Any]:
-        assert self.law is not None
-        learned = self.policy.predict(obs)[0]
-        law = self.law.predict(obs)[0]
-        return np.where(self.lateral, law, learned).astype(np.float32), None
+def composite_folder(policy: str, where: Path) -> Path:
+    """A copy of ``policy``'s run folder whose record puts the law on the lateral dampers."""
+    source = policy_folder(*policy.split(":", 1))
+    folder = where / "composite"
+    shutil.copytree(source, folder)
+    record = json.loads((folder / "env_kwargs.json").read_text())
+    record["per_car"] = {**(record.get("per_car") or {}), "residual": COMPOSITE}
+    (folder / "env_kwargs.json").write_text(json.dumps(record, indent=2))
+    return folder
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,21 +52,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True)
     args = parser.parse_args(argv)
     seeds = [args.seed_base + k for k in range(args.seeds)]
-    grid = evaluate.operating_range_grid()
-    df, _ = evaluate.evaluate(["passive", "modal_skyhook@offset", POLICY], grid, seeds, None, args.workers)
-    shipped_load = evaluate._load_policy  # the composite rides the policy's own env, through run_episode
-    composite = LateralLawVerticalPolicy(shipped_load(POLICY))
-    evaluate._load_policy = lambda controller: composite if controller == POLICY else shipped_load(controller)
-    rows = []
-    try:
-        for sc in tqdm(grid, desc="composite: scenarios"):
-            for seed in seeds:
-                run = evaluate.run_episode(POLICY, sc, seed, evaluate.own_duration_s(sc.env_id, sc.speed_kmh))
-                rows += [{**r, "controller": LABEL, "grid_env_id": sc.env_id} for r in run["rows"]]
-    finally:
-        evaluate._load_policy = shipped_load
-    df = pd.concat([df, pd.DataFrame(rows)], ignore_index=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        composite = f"ppo:{composite_folder(POLICY, Path(tmp))}"
+        df, _ = evaluate.evaluate(["passive", "modal_skyhook@offset", POLICY, composite],
+                                  evaluate.operating_range_grid(), seeds, None, args.workers)
+    df["controller"] = df["controller"].replace(composite, LABEL)
     keys = ["grid_env_id", "speed_kmh", "track_class", "load_case"]
+    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))  # a line's rows (its profile sets the speed) kept
     per = df.groupby([*keys, "controller", "seed"], dropna=False).agg(
         lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
         d2=("d2_max", "max")).reset_index()
