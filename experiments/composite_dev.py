@@ -23,7 +23,7 @@ import tempfile
 from pathlib import Path
 
 from monorail_env.agents import evaluate
-from monorail_env.agents.floors import paired_change
+from monorail_env.agents.floors import EVALUATION_KEYS, evaluation_floors
 from monorail_env.agents.train import policy_folder
 from monorail_env.resume import staged_outputs
 
@@ -57,19 +57,12 @@ def main(argv: list[str] | None = None) -> int:
         df, _ = evaluate.evaluate(["passive", "modal_skyhook@offset", POLICY, composite],
                                   evaluate.operating_range_grid(), seeds, None, args.workers)
     df["controller"] = df["controller"].replace(composite, LABEL)
-    keys = ["grid_env_id", "speed_kmh", "track_class", "load_case"]
-    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))  # a line's rows (its profile sets the speed) kept
-    per = df.groupby([*keys, "controller", "seed"], dropna=False).agg(
-        lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
-        d2=("d2_max", "max")).reset_index()
-    passive = per[per.controller == "passive"].drop(columns="controller")
-    paired = per[per.controller != "passive"].merge(passive, on=[*keys, "seed"], suffixes=("", "_passive"))
-    table = paired_change(paired, keys)
+    table = evaluation_floors(df)
     summary = table.groupby("controller").agg(worse=("worse_than_passive", "sum"),
                                               mean_d_lateral_pct=("d_lateral_pct", "mean"),
                                               mean_d_vertical_pct=("d_vertical_pct", "mean"))
     md = (f"# A composite controller on development seeds {seeds}\n\n" + summary.round(3).to_markdown() + "\n\n"
-          + table[[*keys, "controller", "d_lateral_pct", "d_vertical_pct", "d_d2_max", "worse_than_passive"]]
+          + table[[*EVALUATION_KEYS, "controller", "d_lateral_pct", "d_vertical_pct", "d_d2_max", "worse_than_passive"]]
           .round(3).to_markdown(index=False) + "\n")
     with staged_outputs(Path(args.out)) as stage:
         df.to_csv(stage / "evaluation.csv", index=False)

@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from monorail_env.agents.floors import MAX_D2_RISE, MAX_INDEX_RISE_PCT, paired_change
+from monorail_env.agents.floors import EVALUATION_KEYS as KEYS
+from monorail_env.agents.floors import MAX_D2_RISE, MAX_INDEX_RISE_PCT
+from monorail_env.agents.floors import evaluation_floors as floors
 from monorail_env.resume import staged_outputs
-
-KEYS = ["grid_env_id", "speed_kmh", "track_class", "load_case"]
 
 
 def load(paths: list[Path]) -> pd.DataFrame:
@@ -36,16 +36,6 @@ def load(paths: list[Path]) -> pd.DataFrame:
     if (check > 1e-12).any():
         raise ValueError("the CSVs' passive rows differ on the same scenario and seed: not the same beams")
     return pd.concat([both, *[f[f.controller != "passive"] for f in frames]], ignore_index=True)
-
-
-def floors(df: pd.DataFrame) -> pd.DataFrame:
-    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))  # a line's rows: its profile sets the speed
-    episode = df.groupby([*KEYS, "controller", "seed"]).agg(
-        lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
-        d2=("d2_max", "max")).reset_index()
-    passive = episode[episode.controller == "passive"].drop(columns="controller")
-    paired = episode[episode.controller != "passive"].merge(passive, on=[*KEYS, "seed"], suffixes=("", "_passive"))
-    return paired_change(paired, KEYS)
 
 
 def markdown(out: pd.DataFrame, command: str) -> str:

@@ -32,4 +32,23 @@ def paired_change(episodes: pd.DataFrame, keys: Sequence[str], sort: bool = True
     return out
 
 
-__all__ = ["MAX_D2_RISE", "MAX_INDEX_RISE_PCT", "paired_change"]
+#: A ``monorail evaluate`` scenario's columns (a line's ``speed_kmh`` is NaN: its profile sets the speed).
+EVALUATION_KEYS = ["grid_env_id", "speed_kmh", "track_class", "load_case"]
+
+
+def evaluation_floors(df: pd.DataFrame) -> pd.DataFrame:
+    """``paired_change`` per scenario and controller from ``monorail evaluate``'s rows (one per car
+    and episode, passive's among them): each episode's car-mean Sperling indices and its D2 maximum
+    over the cars, paired with passive's on the same seed. A line's NaN speed becomes -1, so its
+    rows are kept (a group key of NaN would drop them)."""
+    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))
+    keys = EVALUATION_KEYS
+    episode = df.groupby([*keys, "controller", "seed"]).agg(
+        lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
+        d2=("d2_max", "max")).reset_index()
+    passive = episode[episode.controller == "passive"].drop(columns="controller")
+    paired = episode[episode.controller != "passive"].merge(passive, on=[*keys, "seed"], suffixes=("", "_passive"))
+    return paired_change(paired, keys)
+
+
+__all__ = ["EVALUATION_KEYS", "MAX_D2_RISE", "MAX_INDEX_RISE_PCT", "evaluation_floors", "paired_change"]
