@@ -17,6 +17,9 @@ timing only its loop (not the imports, the build or the first reset):
 * ``vec2`` / ``vec4``: ``gym.make_vec("monorail_env:MonorailTrain-v1", num_envs=N)`` with the id's
   defaults, ``--vector-steps`` vector steps of uniform random actions (a fixed seed, the same for
   both trees) after 20 untimed ones; env steps/s = N * steps / wall.
+* ``one``: one ``gym.make("monorail_env:MonorailTrain-v1")`` with the id's defaults (its passive
+  twin on a second thread: ``twin_thread``), ``--vector-steps`` steps of the same actions after 20
+  untimed ones; env steps/s.
 * ``ppo``: SB3 PPO on the per-car recipe (``agents/hyperparams/ppo_per_car.yml``, MonorailTrain-v1:
   4 trains x 4 cars as ``PerCarVecEnv`` sub-envs, VecNormalize, one torch thread), built with
   ``monorail_env.agents.train``'s own ``load_hyperparams``, ``training_env_kwargs`` and
@@ -43,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 ENV_ID = "MonorailTrain-v1"
-KINDS = ("vec2", "vec4", "ppo")
+KINDS = ("one", "vec2", "vec4", "ppo")
 #: The vector measurements' envs per kind.
 NUM_ENVS = {"vec2": 2, "vec4": 4}
 #: Untimed vector steps before the timed ones (the first steps after a reset touch fresh memory).
@@ -79,6 +82,26 @@ def _child_vector(num_envs: int, steps: int) -> dict[str, Any]:
     venv.close()
     return {"steps_per_s": num_envs * steps / wall, "wall_s": wall, "env_steps": num_envs * steps,
             "threads": threads}
+
+
+def _child_one(steps: int) -> dict[str, Any]:
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make(f"monorail_env:{ENV_ID}")
+    env.reset(seed=0)
+    rng = np.random.default_rng(ACTION_SEED)
+    actions = rng.uniform(-1.0, 1.0, (WARM_VECTOR_STEPS + steps, *env.action_space.shape)).astype(np.float32)
+    for a in actions[:WARM_VECTOR_STEPS]:
+        env.step(a)
+    t0 = time.perf_counter()
+    for a in actions[WARM_VECTOR_STEPS:]:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    wall = time.perf_counter() - t0
+    env.close()
+    return {"steps_per_s": steps / wall, "wall_s": wall, "env_steps": steps, "threads": None}
 
 
 def _child_ppo(updates: int, n_steps: int | None) -> dict[str, Any]:
@@ -129,6 +152,8 @@ def child(kind: str, tree: str, vector_steps: int, ppo_updates: int, ppo_n_steps
     _check_tree(tree)
     if kind == "warm":
         result = _child_warm()
+    elif kind == "one":
+        result = _child_one(vector_steps)
     elif kind in NUM_ENVS:
         result = _child_vector(NUM_ENVS[kind], vector_steps)
     else:

@@ -166,7 +166,7 @@ def _physics_ceiling(simulators: Sequence[Any], stepper: Any, physics_steps: int
     one env runs its Python after its physics). ``steps_per_call`` (a vector env's ``frame_skip``):
     the simulators go through the step pool that many steps at a time, as the vector env's physics
     does (``TrainStepper.step_simulators``); None: one whole call per simulator, dealt out to the
-    threads in turn."""
+    pool's threads in turn (``TrainStepper.map``)."""
     for sim in simulators:
         sim.reset(seed=0)
     t0 = time.perf_counter()

@@ -61,7 +61,7 @@ from .settings import INFO_LEVELS as INFO_LEVELS  # re-exported
 from .settings import MAX_SIM_DT_S as MAX_SIM_DT_S  # re-exported
 from .settings import RENDER_MODES, RESET_OPTIONS, EnvSettings
 from .step_statistics import bogie_safety, clip_finite_action, end_of_step
-from .threads import usable_cores
+from .threads import PhysicsPool, usable_cores
 from .twin import TWIN_THREAD_MIN_CARS as TWIN_THREAD_MIN_CARS  # re-exported
 
 #: ``reward.REFERENCE_WEIGHTED_MEAN_SQUARE`` (m^2/s^4) by its earlier name ("ms": mean square).
@@ -391,11 +391,11 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     observe_stabilizing_imbalance = Setting[bool]()
     comfort_baseline = Setting[str]()
     info_level = Setting[str]()
-    #: Whether ``step`` runs the passive twin's physics on a thread of its own beside the train's
-    #: (MuJoCo and the force kernel hold no GIL), the same numbers bit for bit; None: where this
-    #: process has two cores or more and the train at least TWIN_THREAD_MIN_CARS cars. Vector envs that
-    #: step their envs on threads of their own (``envs.vector.TrainStepper``) turn it off when
-    #: they have two threads or more.
+    #: Whether ``step`` runs the passive twin's physics on a second thread beside the train's
+    #: (a two-thread ``threads.PhysicsPool``; MuJoCo and the force kernel hold no GIL), the same
+    #: numbers bit for bit; None: where this process has two cores or more and the train at least
+    #: TWIN_THREAD_MIN_CARS cars. A vector env (``envs.vector.TrainStepper``) steps every train and
+    #: twin through a pool of its own instead.
     twin_thread = Setting[bool | None]()
 
     def __init__(
@@ -447,7 +447,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.settings = EnvSettings.from_kwargs(locals())
         EzPickle.__init__(self, **self.settings.kwargs())
         self._cores = usable_cores()
-        self._twin_thread = twin.TwinThread()  # its worker is started on the first threaded step
+        self._twin_pool: PhysicsPool | None = None  # the twin's second thread, started on the first threaded step
         self._twin: TrainSimulator | None = None
         #: the action whose step a vector env has begun and stepped (``step`` then only ends it)
         self._physics_ahead: Any = None
@@ -729,14 +729,28 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._step_count += 1
         self._pending = (mode, command, None)
 
-    def _step_physics(self, twin_thread: bool | None = None) -> None:
-        """Advance the train (and its passive twin) by ``frame_skip`` physics steps; the twin on its own
-        thread meanwhile where ``twin_thread`` (None: ``self.twin_thread``) says so (``twin.step_with_twin``)."""
+    def _step_physics(self) -> None:
+        """Advance the train (and its passive twin) by ``frame_skip`` physics steps, then keep their
+        account (``_physics_stepped``): the two through a two-thread ``threads.PhysicsPool`` where
+        ``twin_thread`` says so (as a vector env steps its trains and twins), else in turn."""
+        sims = self._physics_simulators()
+        if len(sims) > 1 and twin.twin_on_thread(self.settings.twin_thread, self._cores, sims[0].scenario.n_cars):
+            if self._twin_pool is None:
+                # no parking between steps: a single env's own Python is no vector step, and a helper
+                # spinning for the next one would take a core from the processes beside it
+                self._twin_pool = PhysicsPool(2, "monorail-env-twin", grace_ns=0)
+            rows = [(sim.model._address, sim.data._address, self.frame_skip, 0) for sim in sims]
+            self._twin_pool.run(rows, [len(rows)], lambda _owner: None)
+            self._physics_stepped()
+            return
         mode, command, _ = self._pending_step()
-        sim = self._require_sim()
-        threaded = twin.twin_on_thread(self.settings.twin_thread if twin_thread is None else twin_thread, self._cores,
-                                       sim.scenario.n_cars)
-        error = twin.step_with_twin(sim, self._twin, self.frame_skip, self._twin_thread if threaded else None)
+        error = None
+        for sim in sims:
+            try:
+                sim.step(self.frame_skip)
+            except SimulationDiverged as exc:
+                error = exc
+                break  # stepping in turn: the twin after a diverged train is not stepped
         if error is not None:
             self._pending = (mode, command, error)
 
@@ -758,8 +772,8 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     @property
     def _twin_worker(self) -> Any:
-        """The passive twin's thread (``envs.threads.Worker``), or None before its first threaded step."""
-        return self._twin_thread.worker
+        """The passive twin's pool (``envs.threads.PhysicsPool``), or None before its first threaded step."""
+        return self._twin_pool
 
     def _step_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Read the sensors, the reward terms and the episode's end."""
@@ -840,11 +854,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         d, t = sim.data, sim.tables
         head = (self._obs, self._obs_starts, d.xmat, d.qvel, d.qacc, t.car_i, sim._floor_points, t.floor_point_i,
                 sim.sim_dt_s, GRAVITY_MPS2, sim._lin, sim._ang, sim.weighted_acc_accum)
-        n_channels = self._mean_square_sum.shape[0] * self._mean_square_sum.shape[1]
-        work = np.empty(max(n_channels, len(self._ctrl_idx), 1))
         tail = (self._mean_square_sum, sim.outputs["damp_out"], self._ctrl_idx, self._action, sim.car_body_dofs,
                 sim.outputs["car_out"], sim.tyre_radial_force_N, self._run_l, self._run_r, self._stab_l, self._stab_r,
-                self._d1_b, self._d2_b, self._d1, self._d2, self._d1_max, self._d2_max, work)
+                self._d1_b, self._d2_b, self._d1, self._d2, self._d1_max, self._d2_max)
         self._end_args = (head, tail)
         return head, tail
 
@@ -939,7 +951,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._sim = None
         self._twin = None
         self._sim_key = None
-        self._twin_thread.stop()
+        if self._twin_pool is not None:
+            self._twin_pool.close()
+            self._twin_pool = None
 
 
 MonorailTrainEnv.__doc__ = (MonorailTrainEnv.__doc__ or "").replace(

@@ -78,8 +78,8 @@ def block_starts(structure: dict[str, slice]) -> np.ndarray:
 def observe(sim: TrainSimulator, obs: np.ndarray, starts: np.ndarray, ctrl_idx: np.ndarray, action: np.ndarray,
             stab_l: np.ndarray, stab_r: np.ndarray, speed: slice | None) -> None:
     """Write the observation now into ``obs`` (before any sensor noise): every block in one
-    compiled call, then the mean speed at ``speed`` where it is observed (numpy's mean: its pairwise
-    sum's order of additions, as ``end_of_step`` adds)."""
+    compiled call, then the mean speed at ``speed`` where it is observed (numpy's mean; below 8 cars
+    numpy adds in turn, as ``end_of_step`` does, so a reset's and a step's speeds agree bit for bit)."""
     lin, ang = sim.measure_accelerations()
     fill_observation(obs, starts, lin, ang, sim.damper_velocity_mps, sim.damper_stroke_m, ctrl_idx, action,
                      sim.weighted_acc_accum, sim.data.qvel, sim.car_body_dofs, sim.tyre_radial_force_N, stab_l, stab_r)

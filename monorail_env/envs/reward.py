@@ -12,7 +12,7 @@ It works on scalars or on arrays with one entry per car, so the same lines give
 
 Every car has the same number of floor points and of controlled dampers (the per-car views refuse
 anything else), so the train's comfort and energy terms are the mean over cars of the cars' terms
-(up to rounding: the train adds its channels in numpy's order, ``tests/envs/test_reward.py`` holds
+(up to rounding: the train adds its channels in turn, ``tests/envs/test_reward.py`` holds
 them within 1e-12); its D2 term is the worst bogie's of the whole train, not a mean.
 """
 

@@ -6,8 +6,8 @@ against about 2 us here per env step on the four-car train). Same convention as
 ``metrics.overturning_coefficient``; the env's tests hold the two equal.
 
 ``end_of_step`` runs a step's whole end in one call (0.5.5: half of what its six calls and the
-reward's numpy sums cost), and ``numpy_order_sum`` adds in numpy's order, so that its sums are
-``ndarray.sum``'s to the bit (docs/scaling.md §2)."""
+reward's numpy sums cost). Its sums add in turn, so they agree with numpy's (pairwise) sums to
+rounding, about 1e-16 of their size (``tests/envs/test_step_statistics.py``)."""
 
 from __future__ import annotations
 
@@ -187,103 +187,20 @@ def fill_observation(obs: np.ndarray, starts: np.ndarray, lin: np.ndarray, ang: 
 
 
 @nb.njit(cache=True)
-def _block_sum(a: np.ndarray, start: int, n: int) -> float:
-    """numpy's ``pairwise_sum`` of ``a[start:start + n]`` for n <= 128: a plain loop under 8
-    elements, else eight accumulators, combined pairwise, then the rest in turn."""
-    if n < 8:
-        res = 0.0
-        for i in range(start, start + n):
-            res += a[i]
-        return res
-    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
-    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
-    i = 8
-    while i < n - n % 8:
-        j = start + i
-        r0 += a[j]
-        r1 += a[j + 1]
-        r2 += a[j + 2]
-        r3 += a[j + 3]
-        r4 += a[j + 4]
-        r5 += a[j + 5]
-        r6 += a[j + 6]
-        r7 += a[j + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[start + i]
-        i += 1
-    return res
-
-
-#: numpy's ``PW_BLOCKSIZE``: longer runs are split in two (the first half a multiple of 8) and summed apart
-_PAIRWISE_BLOCK = 128
-
-
-@nb.njit(cache=True)
-def _pairwise_sum(a: np.ndarray) -> float:
-    """numpy's pairwise summation of the whole of ``a``: its recursion over halves, unrolled onto a
-    stack (numba cannot cache a recursive function)."""
-    n = a.shape[0]
-    if n <= _PAIRWISE_BLOCK:
-        return _block_sum(a, 0, n)
-    # frames (start, length, stage): 0 not split yet, 1 left half summed, 2 both halves summed
-    starts = np.empty(64, dtype=np.int64)
-    lengths = np.empty(64, dtype=np.int64)
-    stages = np.zeros(64, dtype=np.int64)
-    values = np.empty(64)
-    depth, n_values = 1, 0
-    starts[0], lengths[0] = 0, n
-    while depth > 0:
-        f = depth - 1
-        s, m = starts[f], lengths[f]
-        if m <= _PAIRWISE_BLOCK:
-            values[n_values] = _block_sum(a, s, m)
-            n_values += 1
-            depth -= 1
-            continue
-        half = m // 2
-        half -= half % 8
-        if stages[f] == 2:
-            values[n_values - 2] = values[n_values - 2] + values[n_values - 1]
-            n_values -= 1
-            depth -= 1
-            continue
-        if stages[f] == 0:
-            starts[depth], lengths[depth] = s, half
-        else:
-            starts[depth], lengths[depth] = s + half, m - half
-        stages[f] += 1
-        stages[depth] = 0
-        depth += 1
-    return values[0]
-
-
-@nb.njit(cache=True)
-def numpy_order_sum(a: np.ndarray) -> float:
-    """``a.sum()`` of a 1-D float64 array, bit for bit: numpy's order of additions, so that compiled
-    code gives the reward the same value as the numpy expressions it replaces (a sum of a 2-D view
-    in C order is the same, as numpy coalesces its axes; ``tests/envs/test_step_statistics.py``)."""
-    return 0.0 + _pairwise_sum(a)
-
-
-@nb.njit(cache=True)
 def end_of_step(obs: np.ndarray, starts: np.ndarray, xmat: np.ndarray, qvel: np.ndarray, qacc: np.ndarray,
                 car_i: np.ndarray, floor_points: np.ndarray, floor_point_i: np.ndarray, dt: float, gravity: float,
                 lin: np.ndarray, ang: np.ndarray, acc_accum: np.ndarray, ms: np.ndarray, ms_base: np.ndarray,
                 has_base: bool, ms_sum: np.ndarray, damp_out: np.ndarray, ctrl_idx: np.ndarray, action: np.ndarray,
                 car_dof: np.ndarray, car_out: np.ndarray, radial: np.ndarray, run_l: np.ndarray, run_r: np.ndarray,
                 stab_l: np.ndarray, stab_r: np.ndarray, d1_b: np.ndarray, d2_b: np.ndarray, d1: np.ndarray,
-                d2: np.ndarray, d1_max: np.ndarray, d2_max: np.ndarray, work: np.ndarray
-                ) -> tuple[bool, int, float, float, float, float]:
+                d2: np.ndarray, d1_max: np.ndarray, d2_max: np.ndarray) -> tuple[bool, int, float, float, float, float]:
     """An env step's reads in one call (one numba dispatch instead of six, and no numpy between):
     the weighted mean squares ``ms`` since the last step (``take_mean_squares``; accumulators reset),
     the floor and angular accelerations (``body_accelerations``), the observation (``fill_observation``
     and the mean speed; before any sensor noise), then, if ``ms`` and ``obs`` are finite, the safety
     statistics (``bogie_safety``), ``ms_sum += ms`` and the reward's sums: of ``ms - ms_base`` (or of
     ``ms`` where not ``has_base``) over the cars and points, vertical and lateral, and of the
-    controlled dampers' power (``damp_out``'s column DO_POWER at ``ctrl_idx``), each in numpy's
-    order. ``work``: scratch of at least max(cars * points, controlled dampers) floats.
+    controlled dampers' power (``damp_out``'s column DO_POWER at ``ctrl_idx``), each added in turn.
 
     Returns (finite, the bogie of the largest D2, vertical sum, lateral sum, power sum (W), mean car
     speed (m/s)); where not finite, nothing after the observation is touched and the rest is 0."""
@@ -291,7 +208,10 @@ def end_of_step(obs: np.ndarray, starts: np.ndarray, xmat: np.ndarray, qvel: np.
     body_accelerations(xmat, qvel, qacc, car_i, floor_points, floor_point_i, dt, gravity, lin, ang)
     fill_observation(obs, starts, lin, ang, damp_out[:, DO_VREL], damp_out[:, DO_STROKE], ctrl_idx, action,
                      acc_accum, qvel, car_dof, radial, stab_l, stab_r)
-    speed = numpy_order_sum(car_out[:, CO_V]) / car_out.shape[0]
+    speed = 0.0
+    for c in range(car_out.shape[0]):
+        speed += car_out[c, CO_V]
+    speed /= car_out.shape[0]
     speed_at = starts[ObservationBlock.SPEED]
     if speed_at >= 0:
         obs[speed_at] = speed
@@ -306,20 +226,19 @@ def end_of_step(obs: np.ndarray, starts: np.ndarray, xmat: np.ndarray, qvel: np.
     sum_flat = ms_sum.reshape(-1)
     for i in range(flat.shape[0]):
         sum_flat[i] += flat[i]
-    vertical = _excess_sum(ms, ms_base, has_base, 0, work)
-    lateral = _excess_sum(ms, ms_base, has_base, 1, work)
+    vertical = _excess_sum(ms, ms_base, has_base, 0)
+    lateral = _excess_sum(ms, ms_base, has_base, 1)
+    power = 0.0
     for i in range(ctrl_idx.shape[0]):
-        work[i] = damp_out[ctrl_idx[i], DO_POWER]
-    power = numpy_order_sum(work[:ctrl_idx.shape[0]])
+        power += damp_out[ctrl_idx[i], DO_POWER]
     return True, worst, vertical, lateral, power, speed
 
 
 @nb.njit(cache=True)
-def _excess_sum(ms: np.ndarray, ms_base: np.ndarray, has_base: bool, direction: int, work: np.ndarray) -> float:
-    """``(ms - ms_base)[:, :, direction].sum()`` (``ms[:, :, direction]`` where not ``has_base``)."""
-    o = 0
+def _excess_sum(ms: np.ndarray, ms_base: np.ndarray, has_base: bool, direction: int) -> float:
+    """``(ms - ms_base)[:, :, direction].sum()`` (``ms[:, :, direction]`` where not ``has_base``), added in turn."""
+    total = 0.0
     for c in range(ms.shape[0]):
         for p in range(ms.shape[1]):
-            work[o] = ms[c, p, direction] - ms_base[c, p, direction] if has_base else ms[c, p, direction]
-            o += 1
-    return numpy_order_sum(work[:o])
+            total += ms[c, p, direction] - ms_base[c, p, direction] if has_base else ms[c, p, direction]
+    return total

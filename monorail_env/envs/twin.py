@@ -3,23 +3,21 @@ controlled one, the reference of the comfort reward (``comfort_baseline="passive
 the D2 excess term.
 
 ``MonorailTrainEnv`` builds it (``build_twin``), resets it onto the train's beam (``reset_twin``),
-steps it with the train, on a thread of its own where that pays (``TwinThread``,
-``step_with_twin``), and reads its D2 (``TwinSafety``). Its weighted mean squares come from the
-simulator itself (``TrainSimulator.take_weighted_acceleration_mean_square``).
+steps it with the train, through a two-thread ``envs.threads.PhysicsPool`` where that pays
+(``twin_on_thread``; a vector env's pool steps every train and twin), and reads its D2 (``TwinSafety``).
+Its weighted mean squares come from the simulator itself (``TrainSimulator.take_weighted_acceleration_mean_square``).
 """
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from ..config import ScenarioConfig
-from ..physics.simulator import SimulationDiverged, TrainSimulator
+from ..physics.simulator import TrainSimulator
 from .step_statistics import bogie_safety
-from .threads import Worker
 
 #: ``twin_thread=None`` steps the passive twin on a thread of its own from this many cars on: a
 #: single car's ten physics steps cost about what the thread's hand-off does (33-42 us on the
@@ -50,60 +48,6 @@ def twin_on_thread(setting: bool | None, cores: int, n_cars: int) -> bool:
     return setting
 
 
-class TwinThread:
-    """The twin's thread (``envs.threads.Worker``), started on first use and stopped by ``stop`` or,
-    without one, when this object is collected (with the env that holds it)."""
-
-    def __init__(self) -> None:
-        self.worker: Worker | None = None
-        self._finalizer: weakref.finalize | None = None
-
-    def started(self) -> Worker:
-        """The worker, started if it is not yet."""
-        if self.worker is None:
-            worker = Worker("monorail-env-twin")
-            # a collected env's thread ends with it (stop() ends it at once)
-            self._finalizer = weakref.finalize(self, worker.stop, False)
-            self.worker = worker
-        return self.worker
-
-    def stop(self) -> None:
-        """End the thread (a later ``started`` starts a new one)."""
-        if self.worker is not None:
-            self.worker.stop()
-            if self._finalizer is not None:
-                self._finalizer.detach()
-            self.worker = self._finalizer = None
-
-
-def step_with_twin(train: TrainSimulator, twin: TrainSimulator | None, n_steps: int,
-                   thread: TwinThread | None) -> SimulationDiverged | None:
-    """Advance ``train`` and its ``twin`` (if any) by ``n_steps`` physics steps, the twin on
-    ``thread`` meanwhile where given (MuJoCo and the force kernel hold no GIL; the same numbers bit
-    for bit), else after the train. Returns the divergence, the train's first as stepping them in
-    turn reports it, or None; any other error of either reaches the caller."""
-    if twin is not None and thread is not None:
-        slot = thread.started().start(lambda _index: twin.step(n_steps), [0])[0]
-        error = None
-        try:
-            train.step(n_steps)
-        except SimulationDiverged as exc:
-            error = exc
-        finally:  # the twin is done before anything else touches the env
-            try:
-                slot.result()
-            except SimulationDiverged as exc:
-                error = error or exc
-        return error
-    try:
-        train.step(n_steps)
-        if twin is not None:
-            twin.step(n_steps)
-    except SimulationDiverged as exc:
-        return exc
-    return None
-
-
 class TwinSafety:
     """The twin's overturning coefficients now, per bogie (bogie b = 2 car + [front, rear]) and per
     car (its larger bogie: ``info["baseline_d2"]``), and their episode maxima; its tyres have the
@@ -123,5 +67,4 @@ class TwinSafety:
         return float(self.d2_b[b])
 
 
-__all__ = ["TWIN_THREAD_MIN_CARS", "TwinSafety", "TwinThread", "build_twin", "reset_twin", "step_with_twin",
-           "twin_on_thread"]
+__all__ = ["TWIN_THREAD_MIN_CARS", "TwinSafety", "build_twin", "reset_twin", "twin_on_thread"]

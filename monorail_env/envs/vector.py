@@ -2,9 +2,10 @@
 
 Both MuJoCo's ``mj_step`` and the force kernel (a compiled MuJoCo callback) run without Python's
 GIL, so the trains' physics, which is most of an env step, runs in parallel on the cores; the
-Python around it (observation, reward, ``info``) takes turns. On two threads or more the physics
-goes through ``physics.step_pool``: any thread steps any train, one ``mj_step`` at a time, so the
-helper threads take up what the calling thread leaves while it runs an env's Python. Every env owns
+Python around it (observation, reward, ``info``) takes turns. The physics goes through the
+package's one concurrency mechanism, ``threads.PhysicsPool`` (``physics.step_pool``): any thread
+steps any train, one ``mj_step`` at a time, so the helper threads take up what the calling thread
+leaves while it runs an env's Python. Every env owns
 its MjData and its kernel arrays, each train's steps run in order, and results are gathered in env
 order, so a batched run is bit-identical to N single envs with the same seeds (tested), whatever
 the thread timing.
@@ -18,8 +19,6 @@ the thread timing.
 
 from __future__ import annotations
 
-import functools
-import weakref
 from collections.abc import Callable, Sequence
 from copy import deepcopy
 from typing import Any
@@ -29,8 +28,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import concatenate, iterate
 
-from ..physics import step_pool
-from .threads import Slot, Worker, usable_cores
+from .threads import PhysicsPool, Slot, usable_cores
 
 
 def default_threads(num_envs: int) -> int:
@@ -76,19 +74,14 @@ def _phased_kind(env: Any, base: Any) -> bool:
         and kind._physics_stepped is base._physics_stepped
 
 
-def _stop_workers(workers: list[Worker]) -> None:
-    """A collected stepper's threads end with it (``TrainStepper.close`` also joins them)."""
-    for worker in workers:
-        worker.stop(join=False)
-
-
 class TrainStepper:
     """Runs work for a list of envs on ``num_threads`` threads (the calling thread one of them) and
     steps ``MonorailTrainEnv`` (bare or in transparent wrappers: ``phased_env``) in phases: every
-    env's checks and commands in turn, all the trains' physics at once with no GIL held (through
-    ``physics.step_pool``, one physics step at a time, on two threads or more), and each env's
-    observation, reward and ``info`` on the calling thread as soon as its physics is done, so the
-    Python of one overlaps the physics of the others."""
+    env's checks and commands in turn, all the trains' and twins' physics at once with no GIL held
+    (``threads.PhysicsPool``, one physics step at a time), and each env's observation, reward and
+    ``info`` on the calling thread as soon as its physics is done, so the Python of one overlaps the
+    physics of the others. An env to reset is reset on the calling thread while the others' physics
+    steps."""
 
     def __init__(self, envs: Sequence[Any], num_threads: int | None = None):
         self.envs = list(envs)
@@ -97,31 +90,22 @@ class TrainStepper:
         if threads < 1:
             raise ValueError(f"num_threads = {num_threads!r}: must be >= 1")
         self.num_threads = threads
-        self._workers = [Worker(f"monorail-env-{w}") for w in range(1, threads)]
-        self._finalizer = weakref.finalize(self, _stop_workers, self._workers)
-        self._closed = False
-        self._pool: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None  # step_pool's tables
-        self._control = step_pool.control_array(threads)  # the pool's generation and its helpers' states
+        self.pool = PhysicsPool(threads, "monorail-env")
         self._bare: list[Any] | None = None  # the MonorailTrainEnv in each env (step() finds them)
-        self._helper_slots: dict[int, Slot] = {}  # each started helper's batch, by its number
-
-    def _run(self, work: Callable[[int], Any], finish: Callable[[int, Any], Any], indices: Sequence[int]) -> list[Any]:
-        """work(i) for each index on the threads, finish(i, work's result) on the calling thread in order."""
-        if self._closed:
-            raise RuntimeError("the stepper is closed: make a new vector env")
-        self._release_helpers()
-        indices = list(indices)
-        pending: dict[int, Slot] = {}
-        for w, worker in enumerate(self._workers, start=1):
-            mine = [i for k, i in enumerate(indices) if k % self.num_threads == w]
-            if mine:
-                pending.update(worker.start(work, mine))
-        # the calling thread does its share in order, finishing each env as soon as its work is done
-        return [finish(i, pending[i].result() if i in pending else work(i)) for i in indices]
 
     def map(self, fn: Callable[[int], Any], indices: Sequence[int] | None = None) -> list[Any]:
-        """fn(i) for each env index (default: all), results in index order."""
-        return self._run(fn, lambda _i, out: out, range(len(self.envs)) if indices is None else list(indices))
+        """fn(i) for each env index (default: all) on the pool's threads, dealt out in turn, results in
+        index order: work that is not only physics (a vector reset, envs that cannot be stepped in phases)."""
+        if self.pool.closed:
+            raise RuntimeError("the stepper is closed: make a new vector env")
+        self.pool.release_helpers()
+        indices = list(range(len(self.envs)) if indices is None else indices)
+        pending: dict[int, Slot] = {}
+        for w, worker in enumerate(self.pool.workers, start=1):
+            mine = [i for k, i in enumerate(indices) if k % self.num_threads == w]
+            if mine:
+                pending.update(worker.start(fn, mine))
+        return [pending[i].result() if i in pending else fn(i) for i in indices]
 
     def step(self, actions: Sequence[Any], reset: Sequence[bool] | None = None,
              finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
@@ -129,13 +113,36 @@ class TrainStepper:
         ``finish(i, result)``, if given, runs on the calling thread as soon as env i's result is
         ready (in no set order) and its return value takes the result's place.
 
-        With two threads or more and no env to reset, the physics goes through the step pool
-        (``_step_pooled``); a step that resets an env deals whole envs out to the threads."""
+        Every env's begin, then the physics of every stepping train and twin through the pool, the
+        resets on the calling thread meanwhile, and each env's end as soon as its physics is done.
+        Each env's result is the same as its own ``step``'s (or ``reset``'s)."""
         reset = [False] * len(self.envs) if reset is None else list(reset)
-        self._phased_envs()
-        if self.num_threads > 1 and not any(reset):
-            return self._step_pooled(actions, finish)
-        return self._step_dealt(actions, reset, finish)
+        bare = self._phased_envs()
+        stepping = [i for i, r in enumerate(reset) if not r]
+        for i in stepping:
+            bare[i]._step_begin(actions[i])
+        rows, owners_jobs = [], []
+        for owner, i in enumerate(stepping):
+            sims = bare[i]._physics_simulators()
+            rows += [(sim.model._address, sim.data._address, bare[i].frame_skip, owner) for sim in sims]
+            owners_jobs.append(len(sims))
+        results: list[Any] = [None] * len(self.envs)
+
+        def put(i: int, out: Any) -> None:
+            results[i] = out if finish is None else finish(i, out)
+
+        def done(owner: int) -> None:
+            i = stepping[owner]
+            bare[i]._physics_stepped()
+            put(i, self._end(i, actions[i]))
+
+        def resets() -> None:
+            for i, r in enumerate(reset):
+                if r:
+                    put(i, self.envs[i].reset())
+
+        self.pool.run(rows, owners_jobs, done, meanwhile=resets)
+        return results
 
     def _phased_envs(self) -> list[Any]:
         """The ``MonorailTrainEnv`` in each env (``phased_env``), found on the first step."""
@@ -159,134 +166,17 @@ class TrainStepper:
         finally:
             bare._physics_ahead = None
 
-    def _step_dealt(self, actions: Sequence[Any], reset: Sequence[bool],
-                    finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
-        """``step`` with whole envs dealt out to the threads in turn (0.5.5's way): every env's begin,
-        its physics (or reset) on its thread, then its end on the calling thread in env order."""
-        bare = self._phased_envs()
-        for i, env in enumerate(bare):
-            if not reset[i]:
-                env._step_begin(actions[i])
-
-        # with two threads or more the stepper keeps the cores busy itself: each env steps its twin in turn
-        twin_thread = None if self.num_threads == 1 else False
-
-        def work(i: int):
-            return self.envs[i].reset() if reset[i] else bare[i]._step_physics(twin_thread)
-
-        def end(i: int, out: Any):
-            out = out if reset[i] else self._end(i, actions[i])
-            return out if finish is None else finish(i, out)
-
-        return self._run(work, end, range(len(self.envs)))
-
-    def _step_pooled(self, actions: Sequence[Any], finish: Callable[[int, Any], Any] | None = None) -> list[Any]:
-        """Every env's begin, then the physics of every train and twin shared out one physics step at
-        a time (``physics.step_pool``): the helper threads step without the GIL, and the calling
-        thread steps too until an env's physics is done, then runs its end (and ``finish``) while
-        the helpers carry on with what it let go. Each env's result is the same as its own ``step``'s."""
-        if self._closed:
-            raise RuntimeError("the stepper is closed: make a new vector env")
-        bare = self._phased_envs()
-        for env, action in zip(bare, actions, strict=True):
-            env._step_begin(action)
-        rows, envs_jobs = [], []
-        for e, env in enumerate(bare):
-            sims = env._physics_simulators()
-            rows += [(sim.model._address, sim.data._address, env.frame_skip, e) for sim in sims]
-            envs_jobs.append(len(sims))
-        results: list[Any] = [None] * len(self.envs)
-
-        def done(e: int) -> None:
-            bare[e]._physics_stepped()
-            out = self._end(e, actions[e])
-            results[e] = out if finish is None else finish(e, out)
-
-        self._run_pool(rows, envs_jobs, done)
-        return results
-
     def step_simulators(self, simulators: Sequence[Any], n_steps: int) -> None:
-        """``n_steps`` physics steps of each ``TrainSimulator`` through the step pool on this stepper's
+        """``n_steps`` physics steps of each ``TrainSimulator`` through the pool on this stepper's
         threads, with no Python between them (the vector env's physics alone: ``envs.bench``'s
         bare-physics figure); as ``sim.step(n_steps)`` for each, bit for bit."""
-        if self._closed:
-            raise RuntimeError("the stepper is closed: make a new vector env")
         rows = [(sim.model._address, sim.data._address, int(n_steps), j) for j, sim in enumerate(simulators)]
-        self._run_pool(rows, [1] * len(simulators), lambda _e: None)
+        self.pool.run(rows, [1] * len(simulators), lambda _e: None)
         for sim in simulators:
             sim.stepped(int(n_steps))
 
-    def _run_pool(self, rows: list[tuple[int, int, int, int]], envs_jobs: list[int],
-                  done: Callable[[int], None]) -> None:
-        """The jobs ``rows`` (model and data addresses, steps, env) through the pool; ``done(e)`` on the
-        calling thread as each env's jobs are all done.
-
-        Helpers still parked from the last pooled step (``step_pool.run_worker``) are kept for this
-        one and take it up without a hand-over through Python; those that left are started again.
-        None is waited for at the end: once every job is done they touch no env."""
-        if self._pool is None or self._pool[0].shape[0] != len(rows) or self._pool[2].shape[0] != len(envs_jobs):
-            self._release_helpers()  # parked helpers hold the old tables
-            self._pool = step_pool.job_tables(len(rows), len(envs_jobs))
-        jobs, state, jobs_left, handed_out = self._pool
-        control = self._control
-        kept = [step_pool.claim_helper(control, me) for me in range(2, self.num_threads + 1)]
-        published = False
-        try:
-            for me, k in enumerate(kept, start=2):
-                if not k:  # it left: its last batch ends (its Python) before it is started again
-                    self._wait_helper(me)
-            jobs[:] = rows
-            generation = step_pool.publish(jobs, state, jobs_left, handed_out, control,
-                                           np.asarray(envs_jobs, dtype=np.int64))
-            published = True
-            for me, k in enumerate(kept, start=2):
-                if not k:
-                    step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_WORKING)
-                    try:
-                        slot = self._workers[me - 2].start(functools.partial(self._pool_worker, generation), [me])[me]
-                    except BaseException:
-                        step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_IDLE)
-                        raise
-                    self._helper_slots[me] = slot
-            while (e := step_pool.run_caller(jobs, state, jobs_left, handed_out, 1, step_pool.MJ_STEP_ADDRESS,
-                                             step_pool.YIELD_ADDRESS)) >= 0:
-                done(e)
-        except BaseException:
-            if not published:  # the kept helpers wake to the last tables, every job done, and leave
-                step_pool.set_control(control, step_pool.C_GENERATION, int(control[step_pool.C_GENERATION]) + 1)
-            self._release_helpers()  # they finish every job alone; none may still step when this returns
-            raise
-
-    def _pool_worker(self, generation: int, me: int) -> int:
-        """Helper ``me``'s share of the pool from ``generation`` on (the steps it ran before it left)."""
-        jobs, state, jobs_left, _ = self._pool  # type: ignore[misc]
-        return step_pool.run_worker(jobs, state, jobs_left, self._control, me, generation, step_pool.MJ_STEP_ADDRESS,
-                                    step_pool.YIELD_ADDRESS, step_pool.CLOCK_ADDRESS, np.zeros(2, dtype=np.int64))
-
-    def _wait_helper(self, me: int) -> None:
-        """Wait for helper ``me``'s last batch to end (its error is raised here)."""
-        slot = self._helper_slots.pop(me, None)
-        if slot is not None:
-            slot.result()
-
-    def _release_helpers(self) -> None:
-        """Send parked helpers away and wait for every helper's batch to end: before the threads run
-        other work, the tables are replaced, or the stepper closes."""
-        if not self._helper_slots:
-            return
-        step_pool.set_control(self._control, step_pool.C_DISMISS, 1)
-        try:
-            for me in list(self._helper_slots):
-                self._wait_helper(me)
-        finally:
-            step_pool.set_control(self._control, step_pool.C_DISMISS, 0)
-
     def close(self) -> None:
-        self._closed = True
-        if self._finalizer.detach() is not None:
-            self._release_helpers()
-            for worker in self._workers:
-                worker.stop()
+        self.pool.close()
 
 
 class ThreadedVectorEnv(SyncVectorEnv):

@@ -93,7 +93,7 @@ def test_train_reward_is_the_terms_of_the_means_and_their_correctly_rounded_sum(
 def test_a_steps_terms_follow_from_its_info_and_the_cars_average_to_the_train():
     """On the four-car v1 train (passive twin) every term from the step's ``info`` by hand, and the
     cars' comfort and energy terms averaging to the train's (the train adds its twelve channels in
-    numpy's order, the cars three each: equal within 1e-12); the train's D2 term is its worst car's."""
+    turn, the cars three each: equal within 1e-12); the train's D2 term is its worst car's."""
     env = make("MonorailTrain-v1", episode_duration=0.1, d2_threshold=0.05, energy_weight=0.3)
     env.reset(seed=2)
     rng = np.random.default_rng(1)

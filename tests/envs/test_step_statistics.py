@@ -193,34 +193,23 @@ def test_d2_excess_on_floats_is_its_value_on_arrays():
         assert [float(d2_excess(float(a), float(b), power)) for a, b in zip(d2, twin, strict=True)] == arrays.tolist()
 
 
-def test_the_compiled_sum_adds_in_numpys_order_bit_for_bit():
-    """``numpy_order_sum`` against ``ndarray.sum`` on values spread over 19 decades (where the order
-    of additions shows in the last bits), contiguous and strided, every length from 1 to 300 (the
-    plain loop, the eight accumulators and the split halves) and the 2-D views the reward sums."""
-    from monorail_env.envs.step_statistics import numpy_order_sum
+#: The compiled sums add in turn where numpy adds pairwise: a sum of n terms then differs by at most
+#: about n * 2.2e-16 of the sum of their magnitudes (n <= 24 here: the controlled dampers); held to 1e-14.
+SUM_TOLERANCE = 1e-14
 
-    rng = np.random.default_rng(11)
-    for n in [*range(1, 301), 1000, 4099]:
-        for _ in range(5):
-            a = rng.standard_normal(n) * 10.0 ** rng.integers(-3, 16, n)
-            assert numpy_order_sum(a) == a.sum(), n
-            strided = rng.standard_normal((n, 3))[:, 1] * 1e8
-            assert numpy_order_sum(strided) == strided.sum(), n
-    for n_cars in range(1, 9):
-        ms = rng.standard_normal((n_cars, 3, 2)) * 10.0 ** rng.integers(-3, 16, (n_cars, 3, 2))
-        for k in range(2):
-            assert numpy_order_sum(np.ascontiguousarray(ms[:, :, k]).ravel()) == ms[:, :, k].sum()
-    # the order shows: added in turn these give 0 (each 1 is lost against 1e16), pairwise they do not
-    a = np.array([1e16, *[1.0] * 8, -1e16])
-    assert sum(a.tolist()) == 0.0 and numpy_order_sum(a) == a.sum() != 0.0
+
+def _assert_sum_close(got: float, scale: float, want: float, magnitudes: np.ndarray) -> None:
+    """``got == scale * want`` up to the rounding of adding ``magnitudes``' terms in another order."""
+    assert abs(got - scale * want) <= SUM_TOLERANCE * abs(scale) * float(np.abs(magnitudes).sum()), (got, scale * want)
 
 
 @pytest.mark.parametrize("env_id", ["MonorailTrain-v0", "MonorailTrain-v1"])
-def test_a_steps_compiled_reads_are_the_numpy_expressions_bit_for_bit(env_id):
+def test_a_steps_compiled_reads_are_the_numpy_expressions(env_id):
     """``end_of_step`` (one compiled call per step) against the numpy expressions of 0.5.4's env
-    step, recomputed from the env's state after each step: the observation, the reward terms (the
-    passive twin's mean squares subtracted in v1), the mean speed, the episode's mean-square sum
-    and each bogie's D2; then again after a reset that rebuilds the simulator (other arrays)."""
+    step, recomputed from the env's state after each step: the observation, the mean speed (three
+    cars: numpy adds them in turn too) and the episode's mean-square sum bit for bit, the reward
+    terms (the passive twin's mean squares subtracted in v1) to SUM_TOLERANCE (numpy's sums are
+    pairwise) and each bogie's D2; then again after a reset that rebuilds the simulator (other arrays)."""
     from monorail_env.envs.monorail_train import REFERENCE_DAMPER_POWER_W, REFERENCE_WEIGHTED_MS, d2_penalty
 
     env = gym.make(f"monorail_env:{env_id}", observe_speed=True, observe_stabilizing_imbalance=True,
@@ -236,13 +225,13 @@ def test_a_steps_compiled_reads_are_the_numpy_expressions_bit_for_bit(env_id):
             ms = info["weighted_acceleration_ms"]
             excess = ms - info["baseline_weighted_acceleration_ms"] if env_id.endswith("v1") else ms
             n_ch = ms.shape[0] * ms.shape[1]
-            assert info["reward_comfort_vertical"] == (-env.comfort_weight_vertical * (float(excess[:, :, 0].sum())
-                                                                                       / n_ch) / REFERENCE_WEIGHTED_MS)
-            assert info["reward_comfort_lateral"] == (-env.comfort_weight_lateral * (float(excess[:, :, 1].sum())
-                                                                                     / n_ch) / REFERENCE_WEIGHTED_MS)
+            for k, term, weight in ((0, "reward_comfort_vertical", env.comfort_weight_vertical),
+                                    (1, "reward_comfort_lateral", env.comfort_weight_lateral)):
+                _assert_sum_close(info[term], -weight / n_ch / REFERENCE_WEIGHTED_MS, float(excess[:, :, k].sum()),
+                                  excess[:, :, k])
             power = sim.damper_power_W[env._ctrl_idx]
-            assert info["reward_energy"] == (-env.energy_weight * float(power.sum())
-                                             / (len(power) * REFERENCE_DAMPER_POWER_W))
+            _assert_sum_close(info["reward_energy"], -env.energy_weight / (len(power) * REFERENCE_DAMPER_POWER_W),
+                              float(power.sum()), power)
             speed = sim.car_speed_mps
             assert info["speed_mps"] == float(speed.sum()) / len(speed)
             ms_total += ms

@@ -305,9 +305,9 @@ def test_a_stepper_dropped_while_its_worker_is_busy_lets_its_envs_go():
 
 
 def test_a_vector_step_on_threads_shares_its_physics_out_through_the_step_pool(monkeypatch):
-    """With two threads or more a step without resets goes through ``physics.step_pool`` (so the
-    bit-identity tests above test it), its helpers step part of the physics, and every env is handed
-    back once; a step that resets an env deals whole envs out instead."""
+    """A step goes through ``physics.step_pool`` (so the bit-identity tests above test it), its
+    helpers step part of the physics, and every env is handed back once; a step that resets an env
+    steps the others through the pool too and resets that one on the calling thread."""
     from monorail_env.physics import step_pool
 
     handed, helper_steps = [], []
@@ -320,7 +320,7 @@ def test_a_vector_step_on_threads_shares_its_physics_out_through_the_step_pool(m
     for _ in range(5):
         threaded.step(action)
     assert sorted(handed) == sorted([0, 1, 2, -1] * 5)
-    threaded._stepper._release_helpers()  # the parked helper leaves and reports its steps
+    threaded._stepper.pool.release_helpers()  # the parked helper leaves and reports its steps
     # a helper steps whenever the OS gives it a core: on a loaded machine (a parallel test run) it may
     # get none in five steps, so step on until it has (bounded, so a helper that never steps fails)
     for _ in range(100):
@@ -328,7 +328,7 @@ def test_a_vector_step_on_threads_shares_its_physics_out_through_the_step_pool(m
             break
         for _ in range(5):
             threaded.step(action)
-        threaded._stepper._release_helpers()
+        threaded._stepper.pool.release_helpers()
     assert len(helper_steps) >= 1 and sum(helper_steps) > 0
     threaded.close()
 
@@ -349,7 +349,7 @@ def test_an_error_in_an_env_end_waits_for_the_pools_helpers():
     envs[0]._step_end = fails
     with pytest.raises(ZeroDivisionError, match="env 0's end"):
         threaded.step(np.zeros(threaded.action_space.shape, dtype=np.float32))
-    _, state, _, _ = threaded._stepper._pool
+    state = threaded._stepper.pool.job_state
     from monorail_env.physics import step_pool
 
     assert (state[:, step_pool.S_HOLDER] == step_pool.DONE).all()  # no helper still stepping
@@ -369,7 +369,7 @@ def test_a_failure_after_the_helpers_are_kept_lets_them_go(monkeypatch):
     from monorail_env.physics import step_pool
 
     threaded = ThreadedVectorEnv(_fns(2, bare=True), num_threads=2)
-    threaded._stepper._control[step_pool.C_GRACE_NS] = 60_000_000_000  # parked for a minute unless sent away
+    threaded._stepper.pool.control[step_pool.C_GRACE_NS] = 60_000_000_000  # parked for a minute unless sent away
     threaded.reset(seed=0)
     action = np.zeros(threaded.action_space.shape, dtype=np.float32)
     threaded.step(action)  # the helper is now parked for the next step
@@ -391,13 +391,13 @@ def test_a_failure_after_the_helpers_are_kept_lets_them_go(monkeypatch):
     stepping.start()
     stepping.join(timeout=10)  # the failing step returns at once; a hang fails here, not the run
     assert not stepping.is_alive() and len(errors) == 1
-    control = threaded._stepper._control
-    assert control[step_pool.C_HELPERS + 2] == step_pool.H_IDLE and not threaded._stepper._helper_slots
+    control = threaded._stepper.pool.control
+    assert control[step_pool.C_HELPERS + 2] == step_pool.H_IDLE and not threaded._stepper.pool.helper_slots
     monkeypatch.setattr(step_pool, "publish", publish)
     for env in threaded.envs:  # the failed step began every env: end it as the vector env would not
         env._pending = None
     threaded.step(action)
-    assert threaded._stepper._helper_slots  # started again
+    assert threaded._stepper.pool.helper_slots  # started again
     threaded.close()
 
 
