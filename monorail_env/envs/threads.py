@@ -149,11 +149,9 @@ class PhysicsPool:
         self.helper_slots: dict[int, Slot] = {}  # each started helper's batch, by its number
         self._closed = False
 
-    def run(self, rows: Sequence[PoolJob], owners_jobs: Sequence[int], done: Callable[[int], None],
-            meanwhile: Callable[[], None] | None = None) -> None:
+    def run(self, rows: Sequence[PoolJob], owners_jobs: Sequence[int], done: Callable[[int], None]) -> None:
         """The jobs ``rows`` (owner e's ``owners_jobs[e]`` of them, owners numbered from 0); ``done(e)`` on
-        the calling thread as each owner's jobs are all done (in no set order); ``meanwhile()`` on the
-        calling thread once the helpers have the jobs, before it steps any (a vector step's resets).
+        the calling thread as each owner's jobs are all done (in no set order).
 
         Helpers still parked from the last run are kept and take this one up without a hand-over
         through Python; those that left are started again. None is waited for at the end: once every
@@ -162,8 +160,6 @@ class PhysicsPool:
         if self._closed:
             raise RuntimeError("the stepper is closed: make a new vector env")
         if not rows:
-            if meanwhile is not None:
-                meanwhile()
             return
         if self._tables is None or self._tables[0].shape[0] != len(rows) or \
                 self._tables[2].shape[0] != len(owners_jobs):
@@ -190,8 +186,6 @@ class PhysicsPool:
                         step_pool.set_control(control, step_pool.C_HELPERS + me, step_pool.H_IDLE)
                         raise
                     self.helper_slots[me] = slot
-            if meanwhile is not None:
-                meanwhile()
             while (e := step_pool.run_caller(jobs, state, jobs_left, handed_out, 1, step_pool.MJ_STEP_ADDRESS,
                                              step_pool.YIELD_ADDRESS)) >= 0:
                 done(e)

@@ -80,8 +80,7 @@ class TrainStepper:
     env's checks and commands in turn, all the trains' and twins' physics at once with no GIL held
     (``threads.PhysicsPool``, one physics step at a time), and each env's observation, reward and
     ``info`` on the calling thread as soon as its physics is done, so the Python of one overlaps the
-    physics of the others. An env to reset is reset on the calling thread while the others' physics
-    steps."""
+    physics of the others."""
 
     def __init__(self, envs: Sequence[Any], num_threads: int | None = None):
         self.envs = list(envs)
@@ -113,11 +112,21 @@ class TrainStepper:
         ``finish(i, result)``, if given, runs on the calling thread as soon as env i's result is
         ready (in no set order) and its return value takes the result's place.
 
-        Every env's begin, then the physics of every stepping train and twin through the pool, the
-        resets on the calling thread meanwhile, and each env's end as soon as its physics is done.
-        Each env's result is the same as its own ``step``'s (or ``reset``'s)."""
+        The envs to reset first, dealt out to the threads (``map``: a reset is about 160 steps' worth
+        of physics and Python, and a vector env's episodes tend to end together), then every other
+        env's begin, the physics of its train and twin through the pool, and its end as soon as its
+        physics is done. Each env's result is the same as its own ``step``'s (or ``reset``'s)."""
         reset = [False] * len(self.envs) if reset is None else list(reset)
         bare = self._phased_envs()
+        results: list[Any] = [None] * len(self.envs)
+
+        def put(i: int, out: Any) -> None:
+            results[i] = out if finish is None else finish(i, out)
+
+        resetting = [i for i, r in enumerate(reset) if r]
+        if resetting:
+            for i, out in zip(resetting, self.map(lambda i: self.envs[i].reset(), resetting), strict=True):
+                put(i, out)
         stepping = [i for i, r in enumerate(reset) if not r]
         for i in stepping:
             bare[i]._step_begin(actions[i])
@@ -126,22 +135,13 @@ class TrainStepper:
             sims = bare[i]._physics_simulators()
             rows += [(sim.model._address, sim.data._address, bare[i].frame_skip, owner) for sim in sims]
             owners_jobs.append(len(sims))
-        results: list[Any] = [None] * len(self.envs)
-
-        def put(i: int, out: Any) -> None:
-            results[i] = out if finish is None else finish(i, out)
 
         def done(owner: int) -> None:
             i = stepping[owner]
             bare[i]._physics_stepped()
             put(i, self._end(i, actions[i]))
 
-        def resets() -> None:
-            for i, r in enumerate(reset):
-                if r:
-                    put(i, self.envs[i].reset())
-
-        self.pool.run(rows, owners_jobs, done, meanwhile=resets)
+        self.pool.run(rows, owners_jobs, done)
         return results
 
     def _phased_envs(self) -> list[Any]:
