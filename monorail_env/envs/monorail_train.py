@@ -355,7 +355,9 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       ``EnvSettings`` (the same kwargs, defaults and errors); ``action_mode="active"`` and the
       optional kwarg ``actuator_power_weight`` (the fully active actuator; the semi-active modes'
       trajectories bit for bit), with the new ids ``MonorailTrainActive-v1`` and
-      ``MonorailCurveActive-v1`` for it.
+      ``MonorailCurveActive-v1`` for it. 0.10.0: one concurrency mechanism
+      (``envs.threads.PhysicsPool``); ``twin_thread`` keeps its meaning, every trajectory unchanged
+      bit for bit, the reward's sums added in turn (within 1e-14 of before: no new version).
     * 0.3.0, every id: the tyre spins are integrated in the force kernel (``tyre_spin="kernel"``)
       instead of as 80 hinged MuJoCo bodies: the same physics (floor accelerations within 0.1 %,
       tyre, traction and coupler forces within 2 %, modes within 1 %: tests/physics/test_tyre_spin.py)
