@@ -5,21 +5,84 @@ exactly as the classical law, so training starts from it and can only improve on
 (residual policy learning; Silver et al. 2018, Johannink et al. 2019). ``residual_dampers`` limits
 the learned part to the lateral or the vertical dampers (a smaller action space that learns
 faster); the law still drives every controlled damper. The wrapper needs the env kwargs of
-``classical.REQUIRED_ENV_KWARGS``.
+``classical.REQUIRED_ENV_KWARGS``. A ``gate`` (``LawResidual``, the per-car view's ``residual.gate``)
+hands the residual dampers back to the law where the learned part is not trusted: at low speed and
+near curves, where the per-car composite rode worse than passive on development seeds.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from ..names import parse_damper_name
-from .classical import OFFSET_MODES, ClassicalPolicy
+from .classical import OFFSET_MODES, ClassicalPolicy, CurveProximity
 
 #: Which dampers the learned residual acts on.
 RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
+#: Keys of ``LawResidual``'s ``gate`` (each optional; none: a gate that is always 1).
+#: ``speed_kmh: [v_off, v_on]``: the speed weight, 0 at or below v_off, 1 at or above v_on, linear
+#: between (km/h, the train's mean speed as the law's speed schedule reads it; 0 <= v_off < v_on);
+#: absent: 1. ``curves: true``: the curve term, 1 minus ``classical.CurveProximity``'s per-car weight
+#: (curvature or cant from ``curve_hold_s`` (s, >= 0, default 0) behind a car to ``curve_lead_m``
+#: (m, >= 0, default 0) ahead of it, with its lag); absent or false: none (and the two curve
+#: keys are refused without it).
+GATE_KEYS = ("speed_kmh", "curves", "curve_lead_m", "curve_hold_s")
+
+
+def _gate_number(key: str, value: Any) -> float:
+    """A finite real number >= 0 for the gate's ``key``, or a ValueError naming both."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ValueError(f"gate.{key} = {value!r}: must be a finite number >= 0")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Gate:
+    """A parsed ``gate`` (``GATE_KEYS``): where the residual dampers follow the learned part (weight 1)
+    and where the law (weight 0)."""
+
+    speed_off_kmh: float | None = None
+    speed_on_kmh: float | None = None
+    curves: bool = False
+    curve_lead_m: float = 0.0
+    curve_hold_s: float = 0.0
+
+    @classmethod
+    def parse(cls, options: Any) -> Gate:
+        """The gate of a ``gate`` option (a mapping of ``GATE_KEYS``); a ValueError naming the key,
+        its value and what is allowed for anything else."""
+        if not isinstance(options, dict):
+            raise ValueError(f"gate = {options!r}: expected a mapping with keys among {list(GATE_KEYS)}")
+        unknown = sorted(set(options) - set(GATE_KEYS), key=str)
+        if unknown:
+            raise ValueError(f"gate[{unknown[0]!r}]: unknown key; allowed: {list(GATE_KEYS)}")
+        off = on = None
+        if "speed_kmh" in options:
+            speeds = options["speed_kmh"]
+            if not isinstance(speeds, (list, tuple)) or len(speeds) != 2:
+                raise ValueError(f"gate.speed_kmh = {speeds!r}: expected [v_off, v_on] (km/h, 0 <= v_off < v_on)")
+            off, on = (_gate_number("speed_kmh", v) for v in speeds)
+            if off >= on:
+                raise ValueError(f"gate.speed_kmh = {speeds!r}: v_off must be below v_on (km/h, 0 <= v_off < v_on)")
+        curves = options.get("curves", False)
+        if not isinstance(curves, bool):
+            raise ValueError(f"gate.curves = {curves!r}: must be true or false")
+        for key in ("curve_lead_m", "curve_hold_s"):
+            if key in options and not curves:
+                raise ValueError(f"gate.{key} = {options[key]!r}: allowed only with curves: true (the curve term)")
+        return cls(off, on, curves, _gate_number("curve_lead_m", options.get("curve_lead_m", 0.0)),
+                   _gate_number("curve_hold_s", options.get("curve_hold_s", 0.0)))
+
+    def speed_weight(self, speed_kmh: float) -> float:
+        """1 at or above v_on, 0 at or below v_off, linear between (1 without a speed term)."""
+        if self.speed_off_kmh is None or self.speed_on_kmh is None:
+            return 1.0
+        return float(np.clip((speed_kmh - self.speed_off_kmh) / (self.speed_on_kmh - self.speed_off_kmh), 0.0, 1.0))
 
 
 def _is_lateral(action_name: str) -> bool:
@@ -28,19 +91,33 @@ def _is_lateral(action_name: str) -> bool:
     return damper is not None and damper.kind == "lateral"
 
 
+def _car_of(action_name: str) -> int:
+    """The car (0-based, the simulator's car order) of a controlled damper, as ClassicalPolicy reads it."""
+    damper = parse_damper_name(action_name)
+    if damper is None:
+        raise ValueError(f"controlled damper {action_name!r}: not a lateral or vertical secondary damper")
+    return damper.car
+
+
 class LawResidual:
     """One train's combined action: ``clip(law(obs) + residual_scale * clip(residual, -1, 1), -1, 1)`` on
     the dampers of ``residual_index`` (the law alone on the others). The one formula of residual
     control here: ``ResidualWrapper`` (a whole-train agent) and the per-car view's ``residual`` option
-    (``PerCarVecEnv(action_base=...)``, one agent per car) both call it."""
+    (``PerCarVecEnv(action_base=...)``, one agent per car) both call it.
+
+    With a ``gate`` (``GATE_KEYS``), car c's dampers of ``residual_dampers`` get
+    ``g_c * (the action above) + (1 - g_c) * (the law's own action there)``, with
+    ``g_c = speed_weight * (1 - curve_weight_c)`` in [0, 1] per step: g = 1 is the action above
+    exactly, g = 0 the law on every damper."""
 
     def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,
                  velocities: str = "estimated", gains: dict[str, dict[str, float]] | None = None,
-                 residual_dampers: str = "all", law_dampers: str = "all", full_width: bool = False) -> None:
+                 residual_dampers: str = "all", law_dampers: str = "all", full_width: bool = False,
+                 gate: dict[str, Any] | None = None) -> None:
         """``law_dampers``: where the law acts (elsewhere its action is 0: the passive damper in the
         offset modes, so only they allow a subset); ``full_width``: the residual given comes as one
         value per controlled damper (the per-car view's joined actions), of which those of
-        ``residual_dampers`` are used."""
+        ``residual_dampers`` are used; ``gate``: see the class help (None: no gate)."""
         if not 0.0 < float(residual_scale) <= 2.0:
             raise ValueError(f"residual_scale = {residual_scale!r}: must be in (0, 2]")
         for name, value in (("residual_dampers", residual_dampers), ("law_dampers", law_dampers)):
@@ -64,26 +141,55 @@ class LawResidual:
         self.full_width = bool(full_width)
         self.law, self.residual_scale = law, float(residual_scale)
         self._env, self._gains, self._velocities = env, gains, velocities
-        self.base = ClassicalPolicy(env, law, gains=gains, velocities=velocities)
+        self.gate = None if gate is None else Gate.parse(gate)
+        # the car of each residual damper, which the gate's per-car weight applies to (as ClassicalPolicy's _car)
+        self._residual_car = np.array([_car_of(names[i]) for i in self.residual_index], dtype=np.int64)
+        #: The gate's last per-car weights g_c (None before the first gated step, or without a gate).
+        self.gate_weight: np.ndarray | None = None
+        self.reset()
 
     def reset(self) -> None:
-        """A fresh law at every episode start: its filters forgotten, its dampers and scales read
-        again from the env (a reset's options may change the scenario)."""
+        """A fresh law (and the gate's curve proximity) at every episode start: its filters forgotten,
+        its dampers, scales and route map read again from the env (a reset's options may change the
+        scenario)."""
         self.base = ClassicalPolicy(self._env, self.law, gains=self._gains, velocities=self._velocities)
+        self._curve = (CurveProximity(self._env, self.gate.curve_lead_m, self.gate.curve_hold_s)
+                       if self.gate is not None and self.gate.curves else None)
+        self.gate_weight = None
+
+    def _gate_weights(self) -> np.ndarray:
+        """Per car, ``g_c = speed_weight * (1 - curve_weight_c)`` at the simulator's present state (the
+        curve proximity's lag advances: once per step)."""
+        from ..physics.kernel import CO_V
+
+        assert self.gate is not None
+        car_out = self._env.unwrapped.simulator.outputs["car_out"]  # type: ignore[attr-defined]
+        speed_kmh = 3.6 * float(np.mean(np.abs(car_out[:, CO_V])))  # as ClassicalPolicy._scheduled_gains
+        g = np.full(car_out.shape[0], self.gate.speed_weight(speed_kmh))
+        if self._curve is not None:
+            g = g * (1.0 - self._curve.step())
+        return np.clip(g, 0.0, 1.0)
 
     def combined_action(self, obs: np.ndarray, residual: np.ndarray) -> np.ndarray:
         """The env action for the train observation ``obs`` (call once per step: the law's filters advance)."""
-        combined = np.where(self.law_mask, np.asarray(self.base.predict(obs)[0], dtype=np.float64), 0.0)
+        law_action = np.asarray(self.base.predict(obs)[0], dtype=np.float64)
+        combined = np.where(self.law_mask, law_action, 0.0)
         residual = np.asarray(residual, dtype=np.float64)
         if self.full_width:
             residual = residual[self.residual_index]
         combined[self.residual_index] += self.residual_scale * np.clip(residual, -1.0, 1.0)
-        return np.clip(combined, -1.0, 1.0).astype(np.float32)
+        combined = np.clip(combined, -1.0, 1.0)
+        if self.gate is not None:
+            self.gate_weight = self._gate_weights()
+            g, idx = self.gate_weight[self._residual_car], self.residual_index
+            # where g is 1 the action is today's untouched (bit for bit), elsewhere the blend with the law
+            combined[idx] = np.where(g < 1.0, g * combined[idx] + (1.0 - g) * law_action[idx], combined[idx])
+        return combined.astype(np.float32)
 
 
-#: Keys of the per-car view's ``residual`` option (``residual_dampers`` and ``law_dampers`` as
+#: Keys of the per-car view's ``residual`` option (``residual_dampers``, ``law_dampers`` and ``gate`` as
 #: ``LawResidual``'s: e.g. the law alone on the lateral dampers and the agents alone on the vertical).
-PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains", "residual_dampers", "law_dampers")
+PER_CAR_RESIDUAL_KEYS = ("law", "residual_scale", "velocities", "gains", "residual_dampers", "law_dampers", "gate")
 
 
 def per_car_law_residual(options: dict[str, Any]):
@@ -97,6 +203,8 @@ def per_car_law_residual(options: dict[str, Any]):
         raise ValueError(f"per_car.residual[{unknown[0]!r}]: unknown key; allowed: {list(PER_CAR_RESIDUAL_KEYS)}")
     if "law" not in options:
         raise ValueError(f"per_car.residual = {options!r}: needs 'law' (one of the classical laws)")
+    if options.get("gate") is not None:
+        Gate.parse(options["gate"])  # refused here, before any env is made
     return lambda train: LawResidual(train, full_width=True, **options)
 
 

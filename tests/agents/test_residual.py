@@ -184,3 +184,104 @@ def test_per_car_composite_law_on_lateral_dampers_agents_on_vertical():
     assert not np.allclose(law_action[~lateral], joined[~lateral])
     with pytest.raises(ValueError, match="law_dampers = 'lateral': needs an action mode"):
         _per_car_venv({"law": "modal_skyhook", "law_dampers": "lateral"})  # force mode
+
+
+# --- the gate: the residual dampers handed back to the law at low speed and near curves ----------------
+
+GATE_KWARGS = {**PER_CAR_KWARGS, "action_mode": "passive_offset", "speed_kmh": 36.0}
+COMPOSITE = {"law": "modal_skyhook", "residual_scale": 1.0, "law_dampers": "lateral", "residual_dampers": "vertical"}
+
+
+def _gate_env(env_id: str = "MonorailTrain-v1"):
+    return gym.make(f"monorail_env:{env_id}", **GATE_KWARGS)
+
+
+def _speed_kmh(env) -> float:
+    """The train's mean speed (km/h) from the simulator's car outputs, read here independently."""
+    from monorail_env.physics.kernel import CO_V
+
+    return 3.6 * float(np.mean(np.abs(env.unwrapped.simulator.outputs["car_out"][:, CO_V])))
+
+
+def _ride(gate, env_id: str = "MonorailTrain-v1", steps: int = 8, seed: int = 6):
+    """(combined actions, the law's own actions, residuals, speeds (km/h)) of the composite with ``gate``
+    stepped on one env, the law a separately made ClassicalPolicy on the same observations."""
+    from monorail_env.agents.residual import LawResidual
+
+    env = _gate_env(env_id)
+    obs, _ = env.reset(seed=seed)
+    combiner = LawResidual(env, full_width=True, gate=gate, **COMPOSITE)
+    law = ClassicalPolicy(env, "modal_skyhook")
+    rng = np.random.default_rng(seed)
+    out: list[list[np.ndarray]] = [[], [], [], []]
+    for _ in range(steps):
+        residual = rng.uniform(-0.9, 0.9, len(env.unwrapped.action_names))
+        speed = _speed_kmh(env)
+        action = combiner.combined_action(obs, residual)
+        for row, value in zip(out, (action, law.predict(obs)[0], residual, speed), strict=True):
+            row.append(value)
+        obs, *_ = env.step(action)
+    return tuple(np.array(row) for row in out)
+
+
+def _lateral() -> np.ndarray:
+    return np.array(["lateral" in n for n in _gate_env().unwrapped.action_names])
+
+
+def test_a_gate_closed_by_speed_is_the_law_on_every_damper():
+    """v_on above any speed of the episode: the law's own action on every damper, step after step
+    (the ungated composite differs there: the residual on the vertical dampers)."""
+    action, law, _, speed = _ride({"speed_kmh": [100.0, 200.0]})
+    assert speed.max() < 100.0
+    np.testing.assert_array_equal(action, law)
+    ungated, law_ungated, *_ = _ride(None)
+    assert not np.allclose(ungated[:, ~_lateral()], law_ungated[:, ~_lateral()])
+
+
+def test_a_gate_that_is_always_open_is_the_ungated_composite():
+    """No gate, an empty gate and a gate of weight 1 throughout (speed above v_on, a straight track
+    with the curve term on) give the same actions, bit for bit."""
+    reference = _ride(None)[0]
+    for gate in ({}, {"speed_kmh": [0.0, 10.0], "curves": True, "curve_lead_m": 10.0, "curve_hold_s": 6.0}):
+        np.testing.assert_array_equal(_ride(gate)[0], reference)
+
+
+def test_a_gate_between_its_speeds_blends_the_residual_dampers_with_the_law():
+    """At a speed between v_off and v_on, with weight g = (v - v_off) / (v_on - v_off): the vertical
+    dampers get g * (the residual, the composite's action there) + (1 - g) * the law's, the lateral
+    dampers the law's."""
+    action, law, residual, speed = _ride({"speed_kmh": [20.0, 60.0]})
+    g = (speed - 20.0) / 40.0
+    assert np.all((g > 0.2) & (g < 0.8))
+    vertical = ~_lateral()
+    expected = g[:, None] * np.clip(residual[:, vertical], -1, 1) + (1 - g[:, None]) * law[:, vertical]
+    np.testing.assert_allclose(action[:, vertical], expected, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(action[:, ~vertical], law[:, ~vertical])
+
+
+def test_the_curve_term_hands_a_car_on_a_curve_to_the_law():
+    """With the curve ahead of every car (a lead longer than the route's approach), the curve term
+    closes the gate from the first step on the R100 route; on the straight it leaves it open."""
+    gate = {"curves": True, "curve_lead_m": 5000.0, "curve_hold_s": 0.0}
+    action, law, *_ = _ride(gate, "MonorailCurve-v1", steps=3)
+    np.testing.assert_array_equal(action, law)
+    np.testing.assert_array_equal(_ride(gate, steps=3)[0], _ride(None, steps=3)[0])
+
+
+@pytest.mark.parametrize(("gate", "match"), [
+    ({"speed": [20, 40]}, r"gate\['speed'\]: unknown key"),
+    ({"speed_kmh": [40.0, 25.0]}, r"gate.speed_kmh = \[40.0, 25.0\]: v_off must be below v_on"),
+    ({"speed_kmh": [30.0, 30.0]}, "gate.speed_kmh = .*v_off must be below v_on"),
+    ({"speed_kmh": 30.0}, r"gate.speed_kmh = 30.0: expected \[v_off, v_on\]"),
+    ({"speed_kmh": [-5.0, 30.0]}, "gate.speed_kmh = -5.0: must be a finite number >= 0"),
+    ({"speed_kmh": ["slow", 30.0]}, "gate.speed_kmh = 'slow': must be a finite number"),
+    ({"curves": True, "curve_lead_m": -1.0}, "gate.curve_lead_m = -1.0: must be a finite number >= 0"),
+    ({"curves": True, "curve_hold_s": float("nan")}, "gate.curve_hold_s = nan: must be a finite number"),
+    ({"curves": True, "curve_hold_s": True}, "gate.curve_hold_s = True: must be a finite number"),
+    ({"curves": "yes"}, "gate.curves = 'yes': must be true or false"),
+    ({"curve_lead_m": 10.0}, "gate.curve_lead_m = 10.0: allowed only with curves: true"),
+    ([25, 40], r"gate = \[25, 40\]: expected a mapping"),
+])
+def test_a_bad_gate_is_refused_by_name(gate, match):
+    with pytest.raises(ValueError, match=match):
+        _per_car_venv({**COMPOSITE, "gate": gate})
