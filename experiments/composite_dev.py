@@ -46,10 +46,12 @@ POLICY = "ppo:default"
 LAW = "modal_skyhook@offset"
 #: The per-car view's residual option that makes the composite of the policy (see the module help).
 COMPOSITE = {"law": "modal_skyhook", "residual_scale": 1.0, "law_dampers": "lateral", "residual_dampers": "vertical"}
-#: Named gates for ``--gate`` (the curve lead and hold are the law's own, modal_skyhook in agents/controllers.yaml).
+#: Named gates for ``--gate``: the speed term alone; with the curve term at the law's own lead and hold
+#: (modal_skyhook in agents/controllers.yaml); with the curve term only while a car is on curvature or cant.
 GATE_PRESETS: dict[str, dict[str, Any]] = {
     "speed": {"speed_kmh": [25.0, 40.0]},
     "speed_curves": {"speed_kmh": [25.0, 40.0], "curves": True, "curve_lead_m": 10.0, "curve_hold_s": 6.0},
+    "speed_on_curves": {"speed_kmh": [25.0, 40.0], "curves": True, "curve_lead_m": 0.0, "curve_hold_s": 0.0},
 }
 CHECKPOINT = re.compile(r"(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip")
 
