@@ -52,6 +52,8 @@ GATE_PRESETS: dict[str, dict[str, Any]] = {
     "speed": {"speed_kmh": [25.0, 40.0]},
     "speed_curves": {"speed_kmh": [25.0, 40.0], "curves": True, "curve_lead_m": 10.0, "curve_hold_s": 6.0},
     "speed_on_curves": {"speed_kmh": [25.0, 40.0], "curves": True, "curve_lead_m": 0.0, "curve_hold_s": 0.0},
+    "speed_tight_curves_250": {"speed_kmh": [25.0, 40.0], "curves": True, "curve_radius_below_m": 250.0},
+    "speed_tight_curves_400": {"speed_kmh": [25.0, 40.0], "curves": True, "curve_radius_below_m": 400.0},
 }
 CHECKPOINT = re.compile(r"(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip")
 

@@ -118,15 +118,19 @@ def load_gains(path: str | Path | None = None) -> dict[str, dict[str, dict[str, 
 class CurveProximity:
     """Per car, a weight in [0, 1] that follows 1 while the route map shows curvature or cant from
     ``hold`` behind the car's rear end to ``lead_m`` ahead of its front end, else 0 (a first-order
-    lag of ``CURVE_BLEND_TAU_S``); ``hold_s`` is turned into a distance at the car's speed."""
+    lag of ``CURVE_BLEND_TAU_S``); ``hold_s`` is turned into a distance at the car's speed.
+    ``radius_below_m``: only curvature tighter than that radius counts (cant alone does not)."""
 
-    def __init__(self, env: Any, lead_m: float, hold_s: float) -> None:
+    def __init__(self, env: Any, lead_m: float, hold_s: float, radius_below_m: float | None = None) -> None:
         from ..physics.kernel import CO_S, CO_V
 
         u = env.unwrapped
         self._sim, self._dt, self._cols = u.simulator, float(u.dt), (CO_S, CO_V)
         a = self._sim.alignment
-        curved = (np.abs(a.curvature_1pm) > STRAIGHT_TOLERANCE) | (np.abs(a.roll_rad) > STRAIGHT_TOLERANCE)
+        if radius_below_m is None:
+            curved = (np.abs(a.curvature_1pm) > STRAIGHT_TOLERANCE) | (np.abs(a.roll_rad) > STRAIGHT_TOLERANCE)
+        else:
+            curved = np.abs(a.curvature_1pm) > 1.0 / radius_below_m
         self._s, self._curved_count = a.s_m, np.cumsum(curved)
         x = self._sim.floor_point_offsets_m()[:, :, 0]
         self._front_m, self._rear_m = x.max(axis=1), x.min(axis=1)

@@ -29,9 +29,10 @@ RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
 #: between (km/h, the train's mean speed as the law's speed schedule reads it; 0 <= v_off < v_on);
 #: absent: 1. ``curves: true``: the curve term, 1 minus ``classical.CurveProximity``'s per-car weight
 #: (curvature or cant from ``curve_hold_s`` (s, >= 0, default 0) behind a car to ``curve_lead_m``
-#: (m, >= 0, default 0) ahead of it, with its lag); absent or false: none (and the two curve
-#: keys are refused without it).
-GATE_KEYS = ("speed_kmh", "curves", "curve_lead_m", "curve_hold_s")
+#: (m, >= 0, default 0) ahead of it, with its lag); ``curve_radius_below_m`` (m, > 0): only curves
+#: tighter than that radius count, cant alone not (absent: any curvature or cant); absent or
+#: false: none (and the curve keys are refused without it).
+GATE_KEYS = ("speed_kmh", "curves", "curve_lead_m", "curve_hold_s", "curve_radius_below_m")
 
 
 def _gate_number(key: str, value: Any) -> float:
@@ -51,6 +52,7 @@ class Gate:
     curves: bool = False
     curve_lead_m: float = 0.0
     curve_hold_s: float = 0.0
+    curve_radius_below_m: float | None = None
 
     @classmethod
     def parse(cls, options: Any) -> Gate:
@@ -72,11 +74,17 @@ class Gate:
         curves = options.get("curves", False)
         if not isinstance(curves, bool):
             raise ValueError(f"gate.curves = {curves!r}: must be true or false")
-        for key in ("curve_lead_m", "curve_hold_s"):
+        for key in ("curve_lead_m", "curve_hold_s", "curve_radius_below_m"):
             if key in options and not curves:
                 raise ValueError(f"gate.{key} = {options[key]!r}: allowed only with curves: true (the curve term)")
+        radius = None
+        if options.get("curve_radius_below_m") is not None:
+            radius = _gate_number("curve_radius_below_m", options["curve_radius_below_m"])
+            if radius <= 0.0:
+                raise ValueError(f"gate.curve_radius_below_m = {options['curve_radius_below_m']!r}: must be a "
+                                 "radius > 0 (m)")
         return cls(off, on, curves, _gate_number("curve_lead_m", options.get("curve_lead_m", 0.0)),
-                   _gate_number("curve_hold_s", options.get("curve_hold_s", 0.0)))
+                   _gate_number("curve_hold_s", options.get("curve_hold_s", 0.0)), radius)
 
     def speed_weight(self, speed_kmh: float) -> float:
         """1 at or above v_on, 0 at or below v_off, linear between (1 without a speed term)."""
@@ -153,7 +161,8 @@ class LawResidual:
         its dampers, scales and route map read again from the env (a reset's options may change the
         scenario)."""
         self.base = ClassicalPolicy(self._env, self.law, gains=self._gains, velocities=self._velocities)
-        self._curve = (CurveProximity(self._env, self.gate.curve_lead_m, self.gate.curve_hold_s)
+        self._curve = (CurveProximity(self._env, self.gate.curve_lead_m, self.gate.curve_hold_s,
+                                      self.gate.curve_radius_below_m)
                        if self.gate is not None and self.gate.curves else None)
         self.gate_weight = None
 

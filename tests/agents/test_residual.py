@@ -268,7 +268,20 @@ def test_the_curve_term_hands_a_car_on_a_curve_to_the_law():
     np.testing.assert_array_equal(_ride(gate, steps=3)[0], _ride(None, steps=3)[0])
 
 
+def test_a_curve_radius_threshold_counts_only_the_tighter_curves():
+    """``curve_radius_below_m``: the R100 route's curve (radius 100 m) ahead of every car closes the gate
+    when the threshold is 150 m and leaves it open (the ungated composite) when it is 50 m."""
+    lead = {"curves": True, "curve_lead_m": 5000.0}
+    action, law, *_ = _ride({**lead, "curve_radius_below_m": 150.0}, "MonorailCurve-v1", steps=3)
+    np.testing.assert_array_equal(action, law)
+    open_gate = _ride({**lead, "curve_radius_below_m": 50.0}, "MonorailCurve-v1", steps=3)[0]
+    np.testing.assert_array_equal(open_gate, _ride(None, "MonorailCurve-v1", steps=3)[0])
+    assert not np.allclose(open_gate, law)
+
+
 @pytest.mark.parametrize(("gate", "match"), [
+    ({"curves": True, "curve_radius_below_m": 0.0}, "gate.curve_radius_below_m = 0.0: must be a radius > 0"),
+    ({"curve_radius_below_m": 250.0}, "gate.curve_radius_below_m = 250.0: allowed only with curves: true"),
     ({"speed": [20, 40]}, r"gate\['speed'\]: unknown key"),
     ({"speed_kmh": [40.0, 25.0]}, r"gate.speed_kmh = \[40.0, 25.0\]: v_off must be below v_on"),
     ({"speed_kmh": [30.0, 30.0]}, "gate.speed_kmh = .*v_off must be below v_on"),
