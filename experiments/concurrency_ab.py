@@ -64,20 +64,27 @@ def _check_tree(tree: str) -> None:
         raise SystemExit(f"concurrency_ab child: imported {where}, not the tree {tree}")
 
 
+def _timed_steps(action_shape: tuple[int, ...], steps: int, step: Any) -> float:
+    """Seconds for ``steps`` calls of ``step`` with uniform random actions (``ACTION_SEED``, the same
+    for both trees), after ``WARM_VECTOR_STEPS`` untimed ones."""
+    import numpy as np
+
+    rng = np.random.default_rng(ACTION_SEED)
+    actions = rng.uniform(-1.0, 1.0, (WARM_VECTOR_STEPS + steps, *action_shape)).astype(np.float32)
+    for a in actions[:WARM_VECTOR_STEPS]:
+        step(a)
+    t0 = time.perf_counter()
+    for a in actions[WARM_VECTOR_STEPS:]:
+        step(a)
+    return time.perf_counter() - t0
+
+
 def _child_vector(num_envs: int, steps: int) -> dict[str, Any]:
     import gymnasium as gym
-    import numpy as np
 
     venv = gym.make_vec(f"monorail_env:{ENV_ID}", num_envs=num_envs)
     venv.reset(seed=0)
-    rng = np.random.default_rng(ACTION_SEED)
-    actions = rng.uniform(-1.0, 1.0, (WARM_VECTOR_STEPS + steps, *venv.action_space.shape)).astype(np.float32)
-    for a in actions[:WARM_VECTOR_STEPS]:
-        venv.step(a)
-    t0 = time.perf_counter()
-    for a in actions[WARM_VECTOR_STEPS:]:
-        venv.step(a)
-    wall = time.perf_counter() - t0
+    wall = _timed_steps(venv.action_space.shape, steps, venv.step)  # the vector env resets its envs itself
     threads = getattr(venv.unwrapped, "num_threads", None)
     venv.close()
     return {"steps_per_s": num_envs * steps / wall, "wall_s": wall, "env_steps": num_envs * steps,
@@ -86,20 +93,16 @@ def _child_vector(num_envs: int, steps: int) -> dict[str, Any]:
 
 def _child_one(steps: int) -> dict[str, Any]:
     import gymnasium as gym
-    import numpy as np
 
     env = gym.make(f"monorail_env:{ENV_ID}")
     env.reset(seed=0)
-    rng = np.random.default_rng(ACTION_SEED)
-    actions = rng.uniform(-1.0, 1.0, (WARM_VECTOR_STEPS + steps, *env.action_space.shape)).astype(np.float32)
-    for a in actions[:WARM_VECTOR_STEPS]:
-        env.step(a)
-    t0 = time.perf_counter()
-    for a in actions[WARM_VECTOR_STEPS:]:
-        _, _, terminated, truncated, _ = env.step(a)
+
+    def step(action: Any) -> None:
+        _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
-    wall = time.perf_counter() - t0
+
+    wall = _timed_steps(env.action_space.shape, steps, step)
     env.close()
     return {"steps_per_s": steps / wall, "wall_s": wall, "env_steps": steps, "threads": None}
 

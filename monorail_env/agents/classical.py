@@ -115,6 +115,14 @@ def load_gains(path: str | Path | None = None) -> dict[str, dict[str, dict[str, 
     return data
 
 
+def train_speed_kmh(env: Any) -> float:
+    """The train's speed (km/h) as the vehicle bus gives it: the mean of the cars' speeds now (what
+    the speed schedule and the residual gate read)."""
+    from ..physics.kernel import CO_V
+
+    return 3.6 * float(np.mean(np.abs(env.unwrapped.simulator.outputs["car_out"][:, CO_V])))
+
+
 class CurveProximity:
     """Per car, a weight in [0, 1] that follows 1 while the route map shows curvature or cant from
     ``hold`` behind the car's rear end to ``lead_m`` ahead of its front end, else 0 (a first-order
@@ -395,9 +403,7 @@ class ClassicalPolicy:
                 out[group] = g
                 continue
             if speed_kmh is None:
-                from ..physics.kernel import CO_V
-
-                speed_kmh = 3.6 * float(np.mean(np.abs(self.env.unwrapped.simulator.outputs["car_out"][:, CO_V])))
+                speed_kmh = train_speed_kmh(self.env)
             scale = min(1.0, speed_kmh / full)
             out[group] = {k: v * scale if (k.startswith("c_") and k not in UNSCHEDULED_GAINS) or k == "gain" else v
                           for k, v in g.items()}

@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..names import parse_damper_name
-from .classical import OFFSET_MODES, ClassicalPolicy, CurveProximity
+from .classical import OFFSET_MODES, ClassicalPolicy, CurveProximity, train_speed_kmh
 
 #: Which dampers the learned residual acts on.
 RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
@@ -169,12 +169,9 @@ class LawResidual:
     def _gate_weights(self) -> np.ndarray:
         """Per car, ``g_c = speed_weight * (1 - curve_weight_c)`` at the simulator's present state (the
         curve proximity's lag advances: once per step)."""
-        from ..physics.kernel import CO_V
-
         assert self.gate is not None
-        car_out = self._env.unwrapped.simulator.outputs["car_out"]  # type: ignore[attr-defined]
-        speed_kmh = 3.6 * float(np.mean(np.abs(car_out[:, CO_V])))  # as ClassicalPolicy._scheduled_gains
-        g = np.full(car_out.shape[0], self.gate.speed_weight(speed_kmh))
+        n_cars = self._env.unwrapped.simulator.outputs["car_out"].shape[0]  # type: ignore[attr-defined]
+        g = np.full(n_cars, self.gate.speed_weight(train_speed_kmh(self._env)))
         if self._curve is not None:
             g = g * (1.0 - self._curve.step())
         return np.clip(g, 0.0, 1.0)

@@ -741,8 +741,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 # no parking between steps: a single env's own Python is no vector step, and a helper
                 # spinning for the next one would take a core from the processes beside it
                 self._twin_pool = PhysicsPool(2, "monorail-env-twin", grace_ns=0)
-            rows = [(sim.model._address, sim.data._address, self.frame_skip, 0) for sim in sims]
-            self._twin_pool.run(rows, [len(rows)], lambda _owner: None)
+            self._twin_pool.step_simulators([sims], [self.frame_skip], lambda _owner: None)
             self._physics_stepped()
             return
         mode, command, _ = self._pending_step()

@@ -195,6 +195,14 @@ class PhysicsPool:
             self.release_helpers()  # they finish every job alone; none may still step when this returns
             raise
 
+    def step_simulators(self, owners: Sequence[Sequence[Any]], n_steps: Sequence[int],
+                        done: Callable[[int], None]) -> None:
+        """``run`` with owner e's jobs the simulators ``owners[e]`` (``TrainSimulator``s), each stepped
+        ``n_steps[e]`` physics steps; their accounts (``TrainSimulator.stepped``) are the caller's."""
+        rows = [(sim.model._address, sim.data._address, int(steps), e)
+                for e, (sims, steps) in enumerate(zip(owners, n_steps, strict=True)) for sim in sims]
+        self.run(rows, [len(sims) for sims in owners], done)
+
     @property
     def job_state(self) -> np.ndarray | None:
         """The last run's job states (``step_pool.S_*`` columns), None before the first."""

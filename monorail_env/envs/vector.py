@@ -130,18 +130,14 @@ class TrainStepper:
         stepping = [i for i, r in enumerate(reset) if not r]
         for i in stepping:
             bare[i]._step_begin(actions[i])
-        rows, owners_jobs = [], []
-        for owner, i in enumerate(stepping):
-            sims = bare[i]._physics_simulators()
-            rows += [(sim.model._address, sim.data._address, bare[i].frame_skip, owner) for sim in sims]
-            owners_jobs.append(len(sims))
 
         def done(owner: int) -> None:
             i = stepping[owner]
             bare[i]._physics_stepped()
             put(i, self._end(i, actions[i]))
 
-        self.pool.run(rows, owners_jobs, done)
+        self.pool.step_simulators([bare[i]._physics_simulators() for i in stepping],
+                                  [bare[i].frame_skip for i in stepping], done)
         return results
 
     def _phased_envs(self) -> list[Any]:
@@ -170,8 +166,7 @@ class TrainStepper:
         """``n_steps`` physics steps of each ``TrainSimulator`` through the pool on this stepper's
         threads, with no Python between them (the vector env's physics alone: ``envs.bench``'s
         bare-physics figure); as ``sim.step(n_steps)`` for each, bit for bit."""
-        rows = [(sim.model._address, sim.data._address, int(n_steps), j) for j, sim in enumerate(simulators)]
-        self.pool.run(rows, [1] * len(simulators), lambda _e: None)
+        self.pool.step_simulators([[sim] for sim in simulators], [int(n_steps)] * len(simulators), lambda _e: None)
         for sim in simulators:
             sim.stepped(int(n_steps))
 
