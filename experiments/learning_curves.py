@@ -121,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         axs[2].axhline(0.0, color="k", lw=0.8, label="passive")
         axs[2].set_ylabel("D2 max − passive's D2 max (same beams)")
         for ax in axs:
-            ax.set_xlabel("env steps (train steps)")
+            ax.set_xlabel("env steps (train steps), thousands")
+            ax.xaxis.set_major_formatter(lambda x, _pos: f"{x / 1000:g}")  # 150000 -> 150: labels that do not collide
             ax.grid(alpha=0.3)
         axs[0].legend(fontsize=8)
         where = ("80 km/h, class B, AW0" if env_ids == {"MonorailTrain-v1"} else

@@ -7,7 +7,8 @@ Per scenario (id, speed, class, load) and controller, paired with passive on the
 change of the car-mean Sperling index (mean over seeds), laterally and vertically, and the mean over
 seeds of the paired difference of the episode D2 maximum (over cars, bogies and time). "Worse than
 passive" is issue 27's floor: either index more than 0.5 % above passive's, or that D2 difference
-above +0.01. Several CSVs are joined (their passive rows must agree where they overlap). Writes
+above +0.01. Several CSVs are joined (their passive rows must agree where they overlap; CSVs of other
+seeds pool, ``--controllers`` keeping only the controllers they share). Writes
 ``floors.csv`` (one row per scenario and controller) and ``floors.md`` (the count per controller and
 the scenarios that fail), staged and moved in whole.
 """
@@ -26,8 +27,16 @@ from monorail_env.agents.floors import evaluation_floors as floors
 from monorail_env.resume import staged_outputs
 
 
-def load(paths: list[Path]) -> pd.DataFrame:
+def load(paths: list[Path], controllers: list[str] | None = None) -> pd.DataFrame:
+    """The CSVs joined; with ``controllers``, only theirs (and passive's) rows, e.g. to pool held-out
+    sets that ran the same controllers beside different others."""
     frames = [pd.read_csv(p) for p in paths]
+    if controllers is not None:
+        missing = [c for c in controllers if not any((f.controller == c).any() for f in frames)]
+        if missing:
+            raise ValueError(f"--controllers: {missing} not in the CSVs; they have "
+                             f"{sorted(set().union(*(set(f.controller) for f in frames)))}")
+        frames = [f[f.controller.isin(["passive", *controllers])] for f in frames]
     passive = [f[f.controller == "passive"] for f in frames if (f.controller == "passive").any()]
     if not passive:
         raise ValueError("no passive rows: evaluate with --controllers passive,...")
@@ -60,8 +69,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("csv", nargs="+", type=Path, help="evaluation.csv files of monorail evaluate")
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--controllers", default=None,
+                        help="comma-separated: only these (and passive); CSVs on other seeds pool over them")
     args = parser.parse_args(argv)
-    out = floors(load(args.csv))
+    out = floors(load(args.csv, None if args.controllers is None else args.controllers.split(",")))
     command = "python experiments/operating_range_floors.py " + " ".join(sys.argv[1:] if argv is None else argv)
     with staged_outputs(args.out) as stage:
         out.to_csv(stage / "floors.csv", index=False)

@@ -51,3 +51,24 @@ def test_csvs_whose_passive_rows_differ_are_refused(tmp_path):
     pd.DataFrame(_rows("passive", 2.1, 3.0, [0.4, 0.5]) + _rows("y", 1.9, 2.9, [0.4, 0.5])).to_csv(b, index=False)
     with pytest.raises(ValueError, match="passive rows differ"):
         m.load([a, b])
+
+
+def test_two_held_out_sets_pool_over_the_controllers_they_share(tmp_path):
+    """Set 1 (seeds 0, 1) and set 2 (seeds 10, 11) both ran "x"; only set 2 ran "y". Pooled over "x",
+    the change is the mean over all four seeds of x against the mean of passive's, not the mean of the
+    two sets' changes."""
+    m = _module()
+
+    def shifted(rows: list[dict], by: int) -> list[dict]:
+        return [r | {"seed": r["seed"] + by} for r in rows]
+
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("x", 1.8, 3.0, [0.4, 0.5])).to_csv(a, index=False)
+    pd.DataFrame(shifted(_rows("passive", 3.0, 3.0, [0.4, 0.5]) + _rows("x", 2.94, 3.0, [0.4, 0.5])
+                         + _rows("y", 1.0, 1.0, [0.4, 0.5]), 10)).to_csv(b, index=False)
+    out = m.floors(m.load([a, b], ["x"])).set_index("controller")
+    assert list(out.index) == ["x"]
+    assert out.loc["x", "seeds"] == 4
+    assert out.loc["x", "d_lateral_pct"] == pytest.approx(100 * ((1.8 + 2.94) / 2 / 2.5 - 1))  # -5.2, not (-10 - 2) / 2
+    with pytest.raises(ValueError, match="not in the CSVs"):
+        m.load([a, b], ["z"])
