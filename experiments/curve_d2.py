@@ -25,12 +25,13 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
-from monorail_env.agents.evaluate import Scenario, own_duration_s, run_episode
+from monorail_env.agents.evaluate import Scenario, own_duration_s, run_env_id, run_episode
 from monorail_env.agents.train import OutOfTrainingConditionsWarning
 from monorail_env.resume import staged_outputs
 
 ENV_ID = "MonorailCurve-v1"
-#: The route's own speed (km/h) and class: the operating-range grid's R100 scenario.
+#: The route's own speed (km/h) and class: the operating-range grid's R100 scenario (which runs passive and
+#: the laws on MonorailCurve-v0: the same vehicle and route, another observation and reward).
 ROUTE_SPEED_KMH, ROUTE_CLASS = 36.0, "A"
 LOADS = ("AW0", "AW3")
 SMOOTH = "smooth"
@@ -44,7 +45,9 @@ def run(controllers: list[str], seed_base: int, seeds: int, progress: bool = Tru
     duration_s = own_duration_s(ENV_ID, ROUTE_SPEED_KMH)
     rows = []
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", OutOfTrainingConditionsWarning)  # a smooth beam is outside every policy's
+        # the route (and a smooth beam) lies outside a line policy's recorded conditions on every episode here:
+        # one warning per episode would say only that
+        warnings.simplefilter("ignore", OutOfTrainingConditionsWarning)
         for controller, load, beam, seed in tqdm(jobs, desc="episodes", disable=not progress):
             scenario = Scenario(ENV_ID, ROUTE_SPEED_KMH, None if beam == SMOOTH else beam, load)  # type: ignore[arg-type]
             for row in run_episode(controller, scenario, seed, duration_s)["rows"]:
@@ -94,6 +97,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds < 1:
         parser.error(f"--seeds = {args.seeds}: must be at least 1")
     controllers = ["passive"] + [c for c in args.controllers.split(",") if c and c != "passive"]
+    for controller in controllers:  # before any episode: a bad name is refused at once
+        try:
+            env_id, why = run_env_id(controller, Scenario(ENV_ID, ROUTE_SPEED_KMH, ROUTE_CLASS, LOADS[0]))
+        except ValueError as err:
+            parser.error(f"--controllers: {err}")
+        if env_id is None:
+            parser.error(f"--controllers: {controller!r} does not run {ENV_ID}: {why}")
     df = run(controllers, args.seed_base, args.seeds, not args.no_progress)
     table = summarise(df)
     command = "python experiments/curve_d2.py " + " ".join(sys.argv[1:] if argv is None else argv)

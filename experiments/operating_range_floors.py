@@ -28,23 +28,29 @@ from monorail_env.resume import staged_outputs
 
 
 def load(paths: list[Path], controllers: list[str] | None = None) -> pd.DataFrame:
-    """The CSVs joined; with ``controllers``, only theirs (and passive's) rows, e.g. to pool held-out
-    sets that ran the same controllers beside different others."""
+    """The CSVs joined: CSVs of other seeds pool, those of the same seeds add controllers. A controller
+    in several CSVs must ride alike where they share a scenario and seed (passive included: the same
+    beams; any other: the same policy under one name). With ``controllers``, only theirs (and
+    passive's) rows, each required in every CSV, e.g. to pool held-out sets that ran the same
+    controllers beside different others."""
     frames = [pd.read_csv(p) for p in paths]
     if controllers is not None:
-        missing = [c for c in controllers if not any((f.controller == c).any() for f in frames)]
-        if missing:
-            raise ValueError(f"--controllers: {missing} not in the CSVs; they have "
-                             f"{sorted(set().union(*(set(f.controller) for f in frames)))}")
+        for path, frame in zip(paths, frames, strict=True):
+            missing = [c for c in controllers if not (frame.controller == c).any()]
+            if missing:
+                raise ValueError(f"--controllers: {missing} not in {path}, which has {sorted(set(frame.controller))}")
         frames = [f[f.controller.isin(["passive", *controllers])] for f in frames]
-    passive = [f[f.controller == "passive"] for f in frames if (f.controller == "passive").any()]
-    if not passive:
+    if not any((f.controller == "passive").any() for f in frames):
         raise ValueError("no passive rows: evaluate with --controllers passive,...")
-    both = pd.concat(passive).drop_duplicates(subset=[*KEYS, "seed", "car"])
-    check = pd.concat(passive).groupby([*KEYS, "seed", "car"], dropna=False)["sperling_lateral"].agg(np.ptp)
-    if (check > 1e-12).any():
+    rows = pd.concat(frames, ignore_index=True)
+    check = rows.groupby(["controller", *KEYS, "seed", "car"], dropna=False)["sperling_lateral"].agg(np.ptp)
+    differ = sorted(set(check[check > 1e-12].index.get_level_values("controller")))
+    if "passive" in differ:
         raise ValueError("the CSVs' passive rows differ on the same scenario and seed: not the same beams")
-    return pd.concat([both, *[f[f.controller != "passive"] for f in frames]], ignore_index=True)
+    if differ:
+        raise ValueError(f"controller(s) {differ} ride differently in two CSVs on the same scenario and seed: "
+                         "not the same policy under one name (evaluate again, or leave one CSV out)")
+    return rows.drop_duplicates(subset=["controller", *KEYS, "seed", "car"], ignore_index=True)
 
 
 def markdown(out: pd.DataFrame, command: str) -> str:
@@ -70,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("csv", nargs="+", type=Path, help="evaluation.csv files of monorail evaluate")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--controllers", default=None,
-                        help="comma-separated: only these (and passive); CSVs on other seeds pool over them")
+                        help="comma-separated: only these (and passive), each required in every CSV")
     args = parser.parse_args(argv)
     out = floors(load(args.csv, None if args.controllers is None else args.controllers.split(",")))
     command = "python experiments/operating_range_floors.py " + " ".join(sys.argv[1:] if argv is None else argv)

@@ -57,3 +57,8 @@ def test_report_says_what_the_beam_adds():
 def test_refuses_no_seeds():
     with pytest.raises(SystemExit):
         _module().main(["--seeds", "0", "--out", "unused"])
+
+
+def test_refuses_an_unknown_controller_before_any_episode():
+    with pytest.raises(SystemExit):
+        _module().main(["--controllers", "passive,no_such_law", "--out", "unused"])

@@ -70,5 +70,19 @@ def test_two_held_out_sets_pool_over_the_controllers_they_share(tmp_path):
     assert list(out.index) == ["x"]
     assert out.loc["x", "seeds"] == 4
     assert out.loc["x", "d_lateral_pct"] == pytest.approx(100 * ((1.8 + 2.94) / 2 / 2.5 - 1))  # -5.2, not (-10 - 2) / 2
-    with pytest.raises(ValueError, match="not in the CSVs"):
-        m.load([a, b], ["z"])
+    with pytest.raises(ValueError, match="not in"):
+        m.load([a, b], ["y"])  # only set 2 ran it: pooling it would mix three seeds' sets with six
+
+
+def test_one_name_for_two_policies_is_refused(tmp_path):
+    """Two CSVs of the same seeds whose "x" rides differently (e.g. a default that changed between
+    them) are not pooled silently; the same "x" in both is counted once."""
+    m = _module()
+    a, b, c = tmp_path / "a.csv", tmp_path / "b.csv", tmp_path / "c.csv"
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("x", 1.9, 2.9, [0.4, 0.5])).to_csv(a, index=False)
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("x", 1.7, 2.9, [0.4, 0.5])).to_csv(b, index=False)
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("x", 1.9, 2.9, [0.4, 0.5])).to_csv(c, index=False)
+    with pytest.raises(ValueError, match=r"\['x'\] ride differently"):
+        m.load([a, b])
+    out = m.floors(m.load([a, c])).set_index("controller")
+    assert out.loc["x", "seeds"] == 2 and out.loc["x", "d_lateral_pct"] == pytest.approx(-5.0)
