@@ -61,7 +61,7 @@ def _env_and_policy(env_id: str, controller: str, speed_kmh: float | None, track
     record = None
     if fixed.is_fixed(controller):
         kwargs.update(fixed.env_kwargs_for(controller))
-    elif controller.split(":", 1)[0] in ("ppo", "sac", "tqc"):
+    elif controller.split(":", 1)[0] in ("ppo", "sac", "tqc", "crossq"):
         from .agents.train import SB3Policy
 
         record = SB3Policy(controller.split(":", 1)[1])
@@ -180,8 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="monorail video", description=__doc__.split("\n\n")[0])
     p.add_argument("--env", default="MonorailTrain-v1", help="registered id (default MonorailTrain-v1)")
     p.add_argument("--controller", default="passive",
-                   help="passive, mr_off, lqr_oracle, a classical law (e.g. modal_skyhook), ppo:<run>, sac:<run> "
-                        "or tqc:<run>")
+                   help="passive, mr_off, lqr_oracle, a classical law (e.g. modal_skyhook), ppo:<run>, sac:<run>, "
+                        "tqc:<run> or crossq:<run>")
     p.add_argument("--speed-kmh", type=float, default=None, help="set speed (default: the id's)")
     p.add_argument("--track-class", default=ID_DEFAULT,
                    help='ISO 8608 class A-E, or "none" for a smooth beam (default: the id\'s)')

@@ -90,7 +90,7 @@ from .train import (
 EVAL_SEED_BASE = 2_000_000
 HEADLINE = ("sperling_vertical", "sperling_lateral", "iso2631_vertical_rms_mps2", "iso2631_lateral_rms_mps2",
             "d2_max", "mean_damper_power_W")
-POLICY_KINDS = ("ppo", "sac", "tqc")
+POLICY_KINDS = ("ppo", "sac", "tqc", "crossq")
 
 
 @dataclass(frozen=True)
@@ -276,7 +276,8 @@ def _unknown_controller(controller: str) -> ValueError:
 
     return ValueError(f"controller {controller!r}: use passive, mr_off, {fixed.ORACLE}, {fixed.ACTIVE_ORACLE}, "
                       f"one of {list(laws.LAWS)} "
-                      "(optionally with @true or @offset), ppo:<folder>, sac:<folder>, tqc:<folder>, ppo:default or "
+                      "(optionally with @true or @offset), ppo:<folder>, sac:<folder>, tqc:<folder>, crossq:<folder>, "
+                      "ppo:default or "
                       "sac:default, each optionally as guarded:<controller> (the D2 safety layer, agents/safety.py)")
 
 

@@ -1,4 +1,4 @@
-"""``monorail train --algo ppo|sac|tqc --env <id>``: train an SB3 agent on a monorail environment.
+"""``monorail train --algo ppo|sac|tqc|crossq --env <id>``: train an SB3 agent on a monorail environment.
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` keyed by env id, in the
 rl-baselines3-zoo format (so ``python -m rl_zoo3.train --gym-packages monorail_env ...`` reads the
@@ -41,9 +41,9 @@ if TYPE_CHECKING:  # stable-baselines3 and torch are imported where used: `impor
 
     from ..envs.per_car import CarSlices
 
-ALGOS = ("ppo", "sac", "tqc")
+ALGOS = ("ppo", "sac", "tqc", "crossq")
 #: The off-policy ones (a replay buffer, saved beside each checkpoint; ``actor_init`` applies).
-OFF_POLICY_ALGOS = ("sac", "tqc")
+OFF_POLICY_ALGOS = ("sac", "tqc", "crossq")
 #: Seeds of the evaluation episodes start here: never used for training (held out).
 EVAL_SEED_OFFSET = 1_000_000
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm's constructor.
@@ -587,14 +587,17 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
                          "log standard deviation of the zero-mean actor)")
     log_std = float(actor_init["log_std"])
     actor = getattr(model, "actor", None)
-    if actor is None or not hasattr(actor, "mu") or not isinstance(getattr(actor, "log_std", None), torch.nn.Linear):
-        raise ValueError(f"actor_init = {actor_init!r}: only SAC's and TQC's (non-gSDE) actor has a mean and a "
-                         "log-std layer")
+    mean = getattr(actor, "mu", None)
+    if isinstance(mean, torch.nn.Sequential):  # CrossQ's: Linear then Hardtanh (its clip_mean)
+        mean = mean[0]
+    if not isinstance(mean, torch.nn.Linear) or not isinstance(getattr(actor, "log_std", None), torch.nn.Linear):
+        raise ValueError(f"actor_init = {actor_init!r}: only SAC's, TQC's and CrossQ's (non-gSDE) actor has a mean "
+                         "and a log-std layer")
     if not (np.isfinite(log_std) and -20.0 <= log_std <= 2.0):
         raise ValueError(f"actor_init.log_std = {log_std!r}: must lie in SAC's clip range [-20, 2]")
     with torch.no_grad():
-        actor.mu.weight.zero_()
-        actor.mu.bias.zero_()
+        mean.weight.zero_()
+        mean.bias.zero_()
         actor.log_std.weight.zero_()
         actor.log_std.bias.fill_(log_std)
 
@@ -647,15 +650,16 @@ def _copy_records(state: Path, stage: Path) -> None:
 def _algorithm(algo: str) -> Any:
     """The class that trains ``algo``: SB3's PPO or SAC, or sb3-contrib's TQC (truncated quantile
     critics, Kuznetsov et al. 2020: SAC whose critics' top quantiles are dropped against the
-    overestimation that made SAC drift here; the ``contrib`` extra)."""
+    overestimation that made SAC drift here) or CrossQ (Bhatt et al. 2024: SAC without target
+    networks, its critics batch-renormalised; the ``contrib`` extra)."""
     import stable_baselines3 as sb3
 
-    if algo == "tqc":
+    if algo in ("tqc", "crossq"):
         try:
-            from sb3_contrib import TQC
+            import sb3_contrib
         except ImportError as exc:  # pragma: no cover - exercised only without the extra
-            raise ValueError("algo = 'tqc' needs sb3-contrib: pip install 'monorail-env[contrib]'") from exc
-        return TQC
+            raise ValueError(f"algo = {algo!r} needs sb3-contrib: pip install 'monorail-env[contrib]'") from exc
+        return sb3_contrib.TQC if algo == "tqc" else sb3_contrib.CrossQ
     classes: dict[str, Any] = {"ppo": sb3.PPO, "sac": sb3.SAC}
     if algo not in classes:
         raise ValueError(f"algo = {algo!r}: allowed values are {list(ALGOS)}")
