@@ -203,38 +203,49 @@ def test_actor_init_starts_sac_at_action_zero_with_the_set_spread():
 
 
 
-def test_actor_init_starts_tqc_at_action_zero():
-    """TQC's actor has SAC's mean and log-std layers: ``actor_init`` starts it at action 0 as well."""
-    from sb3_contrib import TQC
+@pytest.mark.parametrize("algo", ["tqc", "crossq"])
+def test_actor_init_starts_tqc_and_crossq_at_action_zero(algo):
+    """TQC's actor has SAC's mean and log-std layers, CrossQ's its mean inside (Linear, Hardtanh):
+    ``actor_init`` starts both at action 0 with the set spread."""
+    import sb3_contrib
+    import torch
 
     from monorail_env.agents.train import initialise_actor_at_zero
 
-    model = TQC("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", policy_kwargs={"n_quantiles": 5})
+    kwargs = {"n_quantiles": 5} if algo == "tqc" else {"net_arch": [16, 16]}
+    model = (sb3_contrib.TQC if algo == "tqc" else sb3_contrib.CrossQ)("MlpPolicy", "Pendulum-v1", seed=0,
+                                                                       device="cpu", policy_kwargs=kwargs)
     obs = np.random.default_rng(1).normal(size=(8, 3)).astype(np.float32)
     assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 1e-3
     initialise_actor_at_zero(model, {"log_std": -2.0})
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+    model.actor.set_training_mode(False)
+    with torch.no_grad():
+        _, log_std, _ = model.actor.get_action_dist_params(torch.as_tensor(obs))
+    np.testing.assert_allclose(log_std.numpy(), -2.0)
 
 
 @pytest.mark.slow
-def test_tqc_trains_saves_its_buffer_and_reloads(tmp_path):
-    """``--algo tqc`` (sb3-contrib): a short run writes the replay buffer beside each checkpoint, and
-    ``SB3Policy`` reloads it as a TQC whose deterministic actions repeat."""
+@pytest.mark.parametrize("algo", ["tqc", "crossq"])
+def test_contrib_off_policy_trains_saves_its_buffer_and_reloads(tmp_path, algo):
+    """``--algo tqc`` and ``--algo crossq`` (sb3-contrib): a short run writes the replay buffer beside
+    each checkpoint, and ``SB3Policy`` reloads it as that algorithm whose deterministic actions repeat."""
+    import sb3_contrib
     import yaml
-    from sb3_contrib import TQC
 
-    conf = tmp_path / "tqc.yml"
+    own = ({"top_quantiles_to_drop_per_net": 2, "policy_kwargs": "dict(net_arch=[16, 16], n_quantiles=5)"}
+           if algo == "tqc" else {"policy_delay": 2, "policy_kwargs": "dict(net_arch=[16, 16])"})
+    conf = tmp_path / f"{algo}.yml"
     conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
         "n_envs": 1, "n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64, "batch_size": 32,
-        "buffer_size": 1000, "actor_init": {"log_std": -2.0}, "top_quantiles_to_drop_per_net": 2,
-        "policy_kwargs": "dict(net_arch=[16, 16], n_quantiles=5)"}}))
-    out = tmp_path / "tqc"
-    info = train("tqc", "MonorailSingleCar-v0", out, seed=1, conf_file=str(conf), eval_freq=128, eval_episodes=1,
+        "buffer_size": 1000, "actor_init": {"log_std": -2.0}, **own}}))
+    out = tmp_path / algo
+    info = train(algo, "MonorailSingleCar-v0", out, seed=1, conf_file=str(conf), eval_freq=128, eval_episodes=1,
                  save_freq=128, progress=False, extra_env_kwargs={"episode_duration": 1.0})
-    assert info["algo"] == "tqc" and info["timesteps"] == 256
+    assert info["algo"] == algo and info["timesteps"] == 256
     assert list((out / "checkpoints").glob("*replay_buffer*"))
     policy = SB3Policy(out)
-    assert isinstance(policy.model, TQC)
+    assert isinstance(policy.model, sb3_contrib.TQC if algo == "tqc" else sb3_contrib.CrossQ)
     record = json.loads((out / "env_kwargs.json").read_text())
     env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
     obs, _ = env.reset(seed=123)
