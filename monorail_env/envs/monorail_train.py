@@ -64,6 +64,9 @@ from .step_statistics import bogie_safety, clip_finite_action, end_of_step
 from .threads import PhysicsPool, usable_cores
 from .twin import TWIN_THREAD_MIN_CARS as TWIN_THREAD_MIN_CARS  # re-exported
 
+#: D2 at which a stabilizing tyre's load is zero: it lifts off (by D2's definition; the episode ends there).
+LIFT_OFF_D2 = 1.0
+
 #: ``reward.REFERENCE_WEIGHTED_MEAN_SQUARE`` (m^2/s^4) by its earlier name ("ms": mean square).
 REFERENCE_WEIGHTED_MS = REFERENCE_WEIGHTED_MEAN_SQUARE
 T = TypeVar("T")
@@ -865,7 +868,7 @@ class MonorailTrainEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         """``termination_reason`` (a stabilizing tyre lifted off) or ``truncation_reason`` (time limit,
         end of the beam), or neither."""
         sim = self._require_sim()
-        if self.settings.terminate_on_liftoff and self._d2_b[worst_bogie] >= 1.0:
+        if self.settings.terminate_on_liftoff and self._d2_b[worst_bogie] >= LIFT_OFF_D2:
             return {"termination_reason": f"stabilizing tyre lift-off: {self._bogie_names[worst_bogie]} D2 = 1 at "
                                           f"t = {sim.time_s:.2f} s"}
         if self._step_count >= self._max_steps:

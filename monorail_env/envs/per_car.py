@@ -43,7 +43,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from .. import names
-from .monorail_train import MonorailTrainEnv
+from .monorail_train import LIFT_OFF_D2, MonorailTrainEnv
 from .reward import REWARD_TERMS, RelativeComfort, RewardWeights, car_reward_terms
 from .settings import RESET_OPTIONS
 from .vector import TrainStepper
@@ -237,12 +237,20 @@ class PerCarVecEnv(VecEnv):
     ``info`` and the env's own reward keep their semantics). ``action_base``: a factory called with
     each train, whose object (``reset()``, ``combined_action(train_obs, joined_actions)``) turns the
     cars' joined actions into the train's, e.g. a classical law plus the agents' residual
-    (``agents.residual.per_car_law_residual``); None: the cars' actions are the train's."""
+    (``agents.residual.per_car_law_residual``); None: the cars' actions are the train's.
+    ``termination_relative`` (needs the passive twin): no termination term in a window where the
+    twin has lifted a stabilizing tyre too (its D2 at 1 at any step so far), so the learner is not
+    charged for a window passive fails as well (on the line: AW3, class C at 70 km/h lifts off
+    0.12 s in, whatever the dampers do; its -24 880 swamped an off-policy critic,
+    docs/control_operating_range.md)."""
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None,
                  comfort_point_power: float = 1.0, comfort_relative: bool = False,
-                 action_base: Callable[[MonorailTrainEnv], Any] | None = None):
+                 action_base: Callable[[MonorailTrainEnv], Any] | None = None, termination_relative: bool = False):
         self.comfort_point_power = checked_point_power(comfort_point_power)
+        if not isinstance(termination_relative, bool | np.bool_):
+            raise ValueError(f"termination_relative = {termination_relative!r}: expected True (no termination term "
+                             "where the passive twin has lifted off too) or False")
         if not isinstance(comfort_relative, bool | np.bool_):
             raise ValueError(f"comfort_relative = {comfort_relative!r}: expected True (each car's comfort relative "
                              "to its passive twin's ride so far, reward.RelativeComfort) or False")
@@ -257,6 +265,8 @@ class PerCarVecEnv(VecEnv):
         self._relative = [RelativeComfort(n_cars, self.comfort_point_power) for _ in self.trains] \
             if comfort_relative else None
         self._bases = [action_base(t) for t in self.trains] if action_base is not None else None
+        self.termination_relative = bool(termination_relative)
+        self._twin_lifted = np.zeros(len(self.trains), dtype=bool)  # per train, this episode so far
         self._train_obs: list[np.ndarray | None] = [None] * len(self.trains)  # what each base acts on
         s = self.slices[0]
         super().__init__(len(self.trains) * n_cars,
@@ -312,6 +322,8 @@ class PerCarVecEnv(VecEnv):
             obs, _, terminated, truncated, info = results[i]
             scale = self._relative[i].scale(info) if self._relative is not None else None
             rew = car_rewards(env, info, self.comfort_point_power, scale)
+            if self.termination_relative:
+                rew = self._without_shared_termination(i, info, rew)
             per = sl.split_obs(obs)
             done = terminated or truncated
             rows = slice(i * self.n_cars, (i + 1) * self.n_cars)
@@ -341,11 +353,21 @@ class PerCarVecEnv(VecEnv):
                 self._lengths[rows] = 0
                 if self._relative is not None:
                     self._relative[i].reset()
+                self._twin_lifted[i] = False
             obs_out.append(per)
             rew_out.append(rew)
             done_out += [done] * self.n_cars
             infos += car_infos
         return (np.concatenate(obs_out), np.concatenate(rew_out).astype(np.float32), np.array(done_out), infos)
+
+    def _without_shared_termination(self, i: int, info: Mapping[str, Any], rew: np.ndarray) -> np.ndarray:
+        """Train ``i``'s car rewards less the termination term once its passive twin has lifted off."""
+        twin = info.get("baseline_d2")
+        if twin is None:
+            raise ValueError("termination_relative = True needs the passive twin (comfort_relative, or "
+                             "d2_excess_weight > 0)")
+        self._twin_lifted[i] |= bool(np.max(twin) >= LIFT_OFF_D2)
+        return rew - float(info["reward_termination"]) if self._twin_lifted[i] else rew
 
     def seed(self, seed: int | None = None) -> list[int | None]:
         self._seeds = [None if seed is None else seed + i for i in range(len(self.trains))]
