@@ -290,6 +290,7 @@ class PerCarVecEnv(VecEnv):
             if self._relative is not None:
                 self._relative[i].reset()
         self._reset_options()
+        self._twin_lifted[:] = False
         self._returns[:] = 0.0
         self._lengths[:] = 0
         return np.concatenate(out)

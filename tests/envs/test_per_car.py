@@ -251,3 +251,47 @@ def test_relative_comfort_in_the_vec_env_divides_each_cars_comfort_by_its_twins_
         assert np.abs(r_plain).max() > 0.0
     for venv in (plain, relative):
         venv.close()
+
+
+def test_termination_relative_drops_the_termination_term_once_the_twin_has_lifted_off():
+    """``termination_relative``: on a step where the passive twin's D2 is at lift-off (1), and on
+    every later step of that episode, the train's shared termination term leaves every car's reward;
+    before it, and after a reset, the reward is the plain one. Where the twin never lifts off the
+    rewards equal the plain view's step for step."""
+    from monorail_env.envs.monorail_train import LIFT_OFF_D2
+
+    kwargs = {"episode_duration": 0.06, "comfort_weight_lateral": 0.0}
+
+    def make():
+        return gym.make("monorail_env:MonorailTrain-v1", **kwargs)
+
+    plain, rel = PerCarVecEnv([make], comfort_relative=True), PerCarVecEnv([make], comfort_relative=True,
+                                                                          termination_relative=True)
+    rng = np.random.default_rng(2)
+    for venv in (plain, rel):
+        venv.seed(5)
+        venv.reset()
+    for _ in range(6):  # two episodes of 3 steps: the twin stays far below lift-off on this beam
+        action = rng.uniform(-1, 1, (4, 6)).astype(np.float32)
+        _, r_plain, d_plain, infos = plain.step(action)
+        _, r_rel, d_rel, _ = rel.step(action)
+        assert max(i["baseline_d2"] for i in infos) < LIFT_OFF_D2
+        np.testing.assert_array_equal(r_rel, r_plain)
+        np.testing.assert_array_equal(d_rel, d_plain)
+    rewards = np.array([1.0, 2.0, 3.0, 4.0])
+    step = {"reward_termination": -500.0}
+    np.testing.assert_array_equal(rel._without_shared_termination(0, {**step, "baseline_d2": [0.2, 0.9]}, rewards),
+                                  rewards)
+    lifted = rel._without_shared_termination(0, {**step, "baseline_d2": [0.2, LIFT_OFF_D2]}, rewards)
+    np.testing.assert_array_equal(lifted, rewards + 500.0)
+    later = rel._without_shared_termination(0, {**step, "baseline_d2": [0.1, 0.1]}, rewards)
+    np.testing.assert_array_equal(later, rewards + 500.0)  # for the rest of the episode
+    rel.reset()
+    np.testing.assert_array_equal(rel._without_shared_termination(0, {**step, "baseline_d2": [0.1, 0.1]}, rewards),
+                                  rewards)
+    with pytest.raises(ValueError, match="needs the passive twin"):
+        rel._without_shared_termination(0, step, rewards)
+    with pytest.raises(ValueError, match="termination_relative = 'yes'"):
+        PerCarVecEnv([], termination_relative="yes")
+    for venv in (plain, rel):
+        venv.close()
