@@ -590,7 +590,8 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     mean = getattr(actor, "mu", None)
     if isinstance(mean, torch.nn.Sequential):  # CrossQ's: Linear then Hardtanh (its clip_mean)
         mean = mean[0]
-    if not isinstance(mean, torch.nn.Linear) or not isinstance(getattr(actor, "log_std", None), torch.nn.Linear):
+    spread = getattr(actor, "log_std", None)
+    if not isinstance(mean, torch.nn.Linear) or not isinstance(spread, torch.nn.Linear):
         raise ValueError(f"actor_init = {actor_init!r}: only SAC's, TQC's and CrossQ's (non-gSDE) actor has a mean "
                          "and a log-std layer")
     if not (np.isfinite(log_std) and -20.0 <= log_std <= 2.0):
@@ -598,8 +599,8 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     with torch.no_grad():
         mean.weight.zero_()
         mean.bias.zero_()
-        actor.log_std.weight.zero_()
-        actor.log_std.bias.fill_(log_std)
+        spread.weight.zero_()
+        spread.bias.fill_(log_std)
 
 
 def _initialise_from(model: Any, env: Any, init_from: str) -> None:
