@@ -51,6 +51,7 @@ def _env_and_policy(env_id: str, controller: str, speed_kmh: float | None, track
     import monorail_env  # noqa: F401 - registers the ids
 
     from .agents import fixed
+    from .agents.train import ALGOS
 
     kwargs: dict[str, Any] = {"episode_duration": duration_s, "render_mode": "rgb_array", "width": width,
                               "height": height, "comfort_baseline": "passive_twin", "info_level": "minimal"}
@@ -61,7 +62,7 @@ def _env_and_policy(env_id: str, controller: str, speed_kmh: float | None, track
     record = None
     if fixed.is_fixed(controller):
         kwargs.update(fixed.env_kwargs_for(controller))
-    elif controller.split(":", 1)[0] in ("ppo", "sac", "tqc", "crossq"):
+    elif controller.split(":", 1)[0] in ALGOS:
         from .agents.train import SB3Policy
 
         record = SB3Policy(controller.split(":", 1)[1])

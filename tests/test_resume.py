@@ -149,8 +149,8 @@ def test_staged_outputs_are_moved_in_whole_or_not_at_all(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_killed_and_rerun_equals_an_uninterrupted_run(tmp_path):
-    # the main vehicle only (--calibrated none): the calibrated one runs the same plan through the same
-    # cache, and doubles the three runs' cost (tests/reproduction covers it)
+    # the main vehicle only (--calibrated none): the calibrated one runs the same plan again (into its
+    # own calibrated_* folder) and doubles the three runs' cost; tests/reproduction covers it
     cmd = [sys.executable, "-m", "monorail_env.cli", "reproduce", "--quick", "--calibrated", "none", "--workers", "1",
            "--no-progress"]
     killed = tmp_path / "killed"

@@ -4,7 +4,7 @@
 # cumulative signal in which an action shows tens of control steps later. With one-step targets
 # SAC and CrossQ made it worse on their validation windows (the return fell from -187 to below
 # -1 500 while the ride got worse on both axes), where PPO, whose advantages sum the rewards
-# (GAE, lambda 0.95), improves it. Everything else is sac_line_composite.yml's.
+# (GAE, lambda 0.95), improves it. Everything else is sac_line_composite.yml's. (n_steps: stable-baselines3 >= 2.7.)
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_composite_n40.yml --seed 0 --out runs/line/sac_n40_s0 --eval-freq 12500 --save-freq 12500
 MonorailLine-v1:
   per_car:

@@ -2,9 +2,8 @@
 # relative to the passive twin (per_car.termination_relative: no termination term in a window where
 # the twin lifts a stabilizing tyre too). Some line windows lift a tyre whatever the dampers do
 # (AW3, class C at 70 km/h: D2 0.82 at the window's start, lift-off 0.12 s in), and each charged
-# every car -24 880: rewards otherwise within +-20, an outlier that swamps the critic's squared
-# error (its loss spikes to 1e6), and no action could avoid it. Everything else is
-# sac_line_composite.yml's.
+# every car -24 880 (rewards otherwise within -19 ... +21), an outlier no action could avoid, in a
+# critic's squared error. Everything else is sac_line_composite.yml's.
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_composite_trel.yml --seed 0 --out runs/line/sac_trel_s0 --eval-freq 12500 --save-freq 12500
 MonorailLine-v1:
   per_car:

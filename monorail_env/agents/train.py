@@ -588,8 +588,6 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     log_std = float(actor_init["log_std"])
     actor = getattr(model, "actor", None)
     mean = getattr(actor, "mu", None)
-    if isinstance(mean, torch.nn.Sequential):  # CrossQ's: Linear then Hardtanh (its clip_mean)
-        mean = mean[0]
     spread = getattr(actor, "log_std", None)
     if not isinstance(mean, torch.nn.Linear) or not isinstance(spread, torch.nn.Linear):
         raise ValueError(f"actor_init = {actor_init!r}: only SAC's, TQC's and CrossQ's (non-gSDE) actor has a mean "

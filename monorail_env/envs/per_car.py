@@ -362,11 +362,14 @@ class PerCarVecEnv(VecEnv):
         return (np.concatenate(obs_out), np.concatenate(rew_out).astype(np.float32), np.array(done_out), infos)
 
     def _without_shared_termination(self, i: int, info: Mapping[str, Any], rew: np.ndarray) -> np.ndarray:
-        """Train ``i``'s car rewards less the termination term once its passive twin has lifted off."""
+        """Train ``i``'s car rewards less the termination term once its passive twin has lifted off. A
+        diverged step (nothing measured, no twin's D2 either) keeps its term: passive did not diverge."""
         twin = info.get("baseline_d2")
         if twin is None:
-            raise ValueError("termination_relative = True needs the passive twin (comfort_relative, or "
-                             "d2_excess_weight > 0)")
+            if "weighted_acceleration_ms" not in info:  # a diverged step
+                return rew
+            raise ValueError("termination_relative = True needs the passive twin: make the env with "
+                             "comfort_baseline='passive_twin' (the v1 ids' default)")
         self._twin_lifted[i] |= bool(np.max(twin) >= LIFT_OFF_D2)
         return rew - float(info["reward_termination"]) if self._twin_lifted[i] else rew
 

@@ -82,3 +82,15 @@ def test_overview_averages_cars_and_seeds_against_passive():
     law_row = next(line for line in overview_markdown(pd.DataFrame(rows)).splitlines() if "| law |" in line)
     half = 1.959964 * np.std([-0.04, -0.02], ddof=1) / np.sqrt(2)
     assert law_row.endswith(f"| 0.180 | 0.120 | -0.030 ± {half:.3f} |")
+
+
+def test_every_trainable_algorithm_names_a_policy_controller():
+    """Each ``monorail train --algo`` (crossq included) is a ``<algo>:<folder>`` controller of
+    ``monorail evaluate``; a name without a folder or of no algorithm is not."""
+    from monorail_env.agents.evaluate import _policy_kind
+    from monorail_env.agents.train import ALGOS
+
+    assert "crossq" in ALGOS
+    for algo in ALGOS:
+        assert _policy_kind(f"{algo}:runs/x") == algo
+    assert _policy_kind("crossq") is None and _policy_kind("ddpg:runs/x") is None

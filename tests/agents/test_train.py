@@ -205,8 +205,8 @@ def test_actor_init_starts_sac_at_action_zero_with_the_set_spread():
 
 @pytest.mark.parametrize("algo", ["tqc", "crossq"])
 def test_actor_init_starts_tqc_and_crossq_at_action_zero(algo):
-    """TQC's actor has SAC's mean and log-std layers, CrossQ's its mean inside (Linear, Hardtanh):
-    ``actor_init`` starts both at action 0 with the set spread."""
+    """TQC's and CrossQ's (non-gSDE) actors have SAC's mean and log-std layers: ``actor_init`` starts
+    both at action 0 with the set spread."""
     import sb3_contrib
     import torch
 

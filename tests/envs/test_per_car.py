@@ -254,41 +254,61 @@ def test_relative_comfort_in_the_vec_env_divides_each_cars_comfort_by_its_twins_
 
 
 def test_termination_relative_drops_the_termination_term_once_the_twin_has_lifted_off():
-    """``termination_relative``: on a step where the passive twin's D2 is at lift-off (1), and on
-    every later step of that episode, the train's shared termination term leaves every car's reward;
-    before it, and after a reset, the reward is the plain one. Where the twin never lifts off the
-    rewards equal the plain view's step for step."""
+    """``termination_relative``: from the step where the passive twin's D2 reaches lift-off (1) to its
+    episode's end, the train's shared termination term leaves every car's reward; before it, after
+    the episode's auto-reset and after a reset, the reward is the plain one. A diverged step keeps its
+    term; an env without the twin is refused by name. The base steps are the real env's, with the
+    twin's D2 and the termination term set on the way out (a real lift-off needs a long episode)."""
     from monorail_env.envs.monorail_train import LIFT_OFF_D2
 
-    kwargs = {"episode_duration": 0.06, "comfort_weight_lateral": 0.0}
+    kwargs = {"episode_duration": 0.06, "comfort_weight_lateral": 0.0}  # a few steps an episode
 
     def make():
         return gym.make("monorail_env:MonorailTrain-v1", **kwargs)
 
+    def with_twin_lifting_off_on(step_of: dict[str, int], venv: PerCarVecEnv, lift_step: int) -> None:
+        real = venv._stepper.step
+
+        def step(actions):
+            step_of["n"] += 1
+            results = real(actions)
+            obs, reward, terminated, truncated, info = results[0]
+            info = {**info, "reward_termination": -500.0, "baseline_d2": np.array(info["baseline_d2"])}
+            if step_of["n"] == lift_step:
+                info["baseline_d2"][1] = LIFT_OFF_D2
+            return [(obs, reward, terminated, truncated, info), *results[1:]]
+
+        venv._stepper.step = step
+
     plain, rel = PerCarVecEnv([make], comfort_relative=True), PerCarVecEnv([make], comfort_relative=True,
                                                                           termination_relative=True)
-    rng = np.random.default_rng(2)
-    for venv in (plain, rel):
+    counts = [{"n": 0}, {"n": 0}]
+    for venv, count in zip((plain, rel), counts, strict=True):
+        with_twin_lifting_off_on(count, venv, lift_step=2)
         venv.seed(5)
         venv.reset()
-    for _ in range(6):  # two episodes of 3 steps: the twin stays far below lift-off on this beam
+    rng = np.random.default_rng(2)
+    gaps, ends = [], []
+    while sum(ends) < 2:  # two episodes: the twin lifts off on the second step of the first
         action = rng.uniform(-1, 1, (4, 6)).astype(np.float32)
-        _, r_plain, d_plain, infos = plain.step(action)
+        _, r_plain, d_plain, _ = plain.step(action)
         _, r_rel, d_rel, _ = rel.step(action)
-        assert max(i["baseline_d2"] for i in infos) < LIFT_OFF_D2
-        np.testing.assert_array_equal(r_rel, r_plain)
         np.testing.assert_array_equal(d_rel, d_plain)
+        gaps.append(float(np.mean(r_rel.astype(float) - r_plain)))
+        ends.append(bool(d_plain[0]))
+    first_end = ends.index(True)
+    assert first_end >= 2
+    want = [0.0] + [500.0] * first_end + [0.0] * (len(ends) - first_end - 1)
+    np.testing.assert_allclose(gaps, want, atol=1e-3)
+    # a reset forgets the lift-off too
     rewards = np.array([1.0, 2.0, 3.0, 4.0])
-    step = {"reward_termination": -500.0}
-    np.testing.assert_array_equal(rel._without_shared_termination(0, {**step, "baseline_d2": [0.2, 0.9]}, rewards),
-                                  rewards)
-    lifted = rel._without_shared_termination(0, {**step, "baseline_d2": [0.2, LIFT_OFF_D2]}, rewards)
-    np.testing.assert_array_equal(lifted, rewards + 500.0)
-    later = rel._without_shared_termination(0, {**step, "baseline_d2": [0.1, 0.1]}, rewards)
-    np.testing.assert_array_equal(later, rewards + 500.0)  # for the rest of the episode
+    step = {"reward_termination": -500.0, "weighted_acceleration_ms": np.zeros((4, 3, 2))}
+    rel._without_shared_termination(0, {**step, "baseline_d2": [0.2, LIFT_OFF_D2]}, rewards)
     rel.reset()
     np.testing.assert_array_equal(rel._without_shared_termination(0, {**step, "baseline_d2": [0.1, 0.1]}, rewards),
                                   rewards)
+    np.testing.assert_array_equal(rel._without_shared_termination(0, {"reward_termination": -500.0}, rewards),
+                                  rewards)  # a diverged step: no twin's D2, nothing measured
     with pytest.raises(ValueError, match="needs the passive twin"):
         rel._without_shared_termination(0, step, rewards)
     with pytest.raises(ValueError, match="termination_relative = 'yes'"):
