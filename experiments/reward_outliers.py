@@ -41,8 +41,7 @@ def car_rewards_under_noise(conf_file: str, env_id: str, seed: int, trains: int,
     step_in_episode = np.zeros(env.num_envs, dtype=int)
     rows = []
     for _ in range(steps):
-        noise = rng.normal(0.0, sigma, size=(env.num_envs, env.action_space.shape[0])) if sigma > 0 else 0.0
-        actions = np.tanh(np.zeros((env.num_envs, env.action_space.shape[0])) + noise).astype(np.float32)
+        actions = np.tanh(rng.normal(0.0, sigma, size=(env.num_envs, env.action_space.shape[0]))).astype(np.float32)
         _, rewards, dones, infos = env.step(actions)
         for k, (r, done, info) in enumerate(zip(rewards, dones, infos, strict=True)):
             rows.append({"train": k // n_cars, "car": k % n_cars, "episode_step": int(step_in_episode[k]),

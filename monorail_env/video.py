@@ -51,7 +51,7 @@ def _env_and_policy(env_id: str, controller: str, speed_kmh: float | None, track
     import monorail_env  # noqa: F401 - registers the ids
 
     from .agents import fixed
-    from .agents.train import ALGOS
+    from .agents.train import ALGOS, SB3Policy
 
     kwargs: dict[str, Any] = {"episode_duration": duration_s, "render_mode": "rgb_array", "width": width,
                               "height": height, "comfort_baseline": "passive_twin", "info_level": "minimal"}
@@ -63,8 +63,6 @@ def _env_and_policy(env_id: str, controller: str, speed_kmh: float | None, track
     if fixed.is_fixed(controller):
         kwargs.update(fixed.env_kwargs_for(controller))
     elif controller.split(":", 1)[0] in ALGOS:
-        from .agents.train import SB3Policy
-
         record = SB3Policy(controller.split(":", 1)[1])
         kwargs = {**record.env_kwargs, **kwargs}
     else:

@@ -78,6 +78,7 @@ from ..names import car_of
 from ..resume import JobCache
 from . import laws
 from .train import (
+    ALGOS,
     OutOfTrainingConditionsWarning,
     condition_differences,
     conditions_of_kwargs,
@@ -90,7 +91,8 @@ from .train import (
 EVAL_SEED_BASE = 2_000_000
 HEADLINE = ("sperling_vertical", "sperling_lateral", "iso2631_vertical_rms_mps2", "iso2631_lateral_rms_mps2",
             "d2_max", "mean_damper_power_W")
-POLICY_KINDS = ("ppo", "sac", "tqc", "crossq")
+#: The ``<kind>:<folder>`` policy controllers: every algorithm ``monorail train`` trains.
+POLICY_KINDS = ALGOS
 
 
 @dataclass(frozen=True)
