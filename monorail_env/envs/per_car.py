@@ -241,8 +241,8 @@ class PerCarVecEnv(VecEnv):
     ``termination_relative`` (needs the passive twin): no termination term in a window where the
     twin has lifted a stabilizing tyre too (its D2 at 1 at any step so far), so the learner is not
     charged for a window passive fails as well (on the line: AW3, class C at 70 km/h lifts off
-    0.12 s in, whatever the dampers do; its -24 880 swamped an off-policy critic,
-    docs/control_operating_range.md)."""
+    0.12 s in, whatever the dampers do, and charges every car -24 880 against rewards otherwise
+    within -19 ... +21; docs/control_operating_range.md)."""
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], num_threads: int | None = None,
                  comfort_point_power: float = 1.0, comfort_relative: bool = False,
