@@ -49,7 +49,7 @@ EVAL_SEED_OFFSET = 1_000_000
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm's constructor.
 NON_ALGO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "frame_stack", "env_wrapper", "per_car",
                  "callback", "vec_env_wrapper", "monitor_kwargs", "normalize_kwargs", "lagrangian", "init_from",
-                 "actor_init")
+                 "actor_init", "clone_from")
 
 
 def hyperparams_dir() -> Path:
@@ -452,6 +452,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     from stable_baselines3.common.vec_env import VecNormalize
 
     hp = load_hyperparams(algo, env_id, conf_file)
+    clone = _clone_spec(algo, hp)
     env_kwargs = {**hp.get("env_kwargs", {}), **(extra_env_kwargs or {})}
     n = int(n_envs or hp.get("n_envs", 1))
     total = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 1e5)))
@@ -488,6 +489,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     state.mkdir(exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".train.", dir=out))
     wall_before = 0.0
+    clone_record: dict[str, Any] = {}
     tb_log = tensorboard_log(out / "tb")
     if resume_from is not None:
         steps_done = resume_from[1]
@@ -508,6 +510,10 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
             _initialise_from(model, env if normalize else None, hp["init_from"])
         if hp.get("actor_init") is not None:
             initialise_actor_at_zero(model, hp["actor_init"])
+        if clone is not None:
+            from .clone import start_from_demonstration
+
+            clone_record = start_from_demonstration(model, env, clone, seed)
 
     class WallClock(CheckpointCallback):
         """Checkpoints (model, VecNormalize, SAC's replay buffer) plus the wall time spent so far."""
@@ -529,6 +535,10 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     ]
     lagrangian = _lagrangian(hp, env_kwargs, state / "lagrangian.csv", agents_per_episode)
     callbacks += lagrangian
+    if clone is not None:
+        from .clone import actor_hold_callback
+
+        callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode))
     t0 = time.perf_counter()
     try:
         remaining = total * agents_per_episode - (model.num_timesteps if resume_from is not None else 0)
@@ -549,6 +559,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
             "resumed_from": resume_from[0].name if resume_from is not None else None,
             "training_conditions": training_conditions({"env_id": env_id, "env_kwargs": env_kwargs}),
             **_summaries(lagrangian),
+            **clone_record,
             "hyperparams": {k: (str(v) if not isinstance(v, int | float | str | bool | type(None)) else v)
                             for k, v in hp.items()},
             "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
@@ -599,6 +610,21 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
         mean.bias.zero_()
         spread.weight.zero_()
         spread.bias.fill_(log_std)
+
+
+def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:
+    """The checked ``clone_from`` entry (agents/clone.py), or None where the entry has none."""
+    if hp.get("clone_from") is None:
+        return None
+    from .clone import clone_options
+
+    if algo not in OFF_POLICY_ALGOS:
+        raise ValueError(f"clone_from with algo = {algo!r}: a demonstration start is for {list(OFF_POLICY_ALGOS)}")
+    if hp.get("actor_init") is not None or hp.get("init_from"):
+        raise ValueError("clone_from: not with actor_init or init_from (each sets the actor's start)")
+    if not hp.get("normalize"):
+        raise ValueError("clone_from: needs `normalize` (the actor reads the teacher's normalised observations)")
+    return clone_options(hp["clone_from"])
 
 
 def _initialise_from(model: Any, env: Any, init_from: str) -> None:

@@ -1,0 +1,156 @@
+"""A demonstration start for an off-policy learner (SAC, TQC, CrossQ): its actor behaviour-cloned
+from a finished run (the teacher) on the teacher's own rollouts in the training env, then held
+while the critic learns the cloned policy's value, then free.
+
+Why: started at zero the SAC composite's vertical half spends its first 40 k steps riding worse
+than its start (docs/control_operating_range.md); a random critic pulls a cloned actor off its
+teacher at once, so the actor waits ``hold_steps`` for a critic of its own policy (the
+policy-evaluation warm-up of offline-to-online RL).
+
+The ``clone_from`` entry of a hyperparameter file::
+
+    clone_from: {run: agents/pretrained/ppo_per_car_composite_MonorailLine-v1, steps: 2500,
+                 epochs: 30, log_std: -2.0, hold_steps: 10000}
+
+``steps`` are vector-env steps of the teacher's rollout (each gives one sample per sub-env),
+``epochs`` passes of the fit over them, ``log_std`` the cloned actor's state-independent spread,
+``hold_steps`` train steps (cars of a train count once, as ``n_timesteps`` does) before the
+actor's optimiser takes its first step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+#: The keys of a ``clone_from`` entry and what each must be.
+CLONE_KEYS = {"run": "a finished run folder (model.zip, vecnormalize.pkl)", "steps": "an integer >= 1",
+              "epochs": "an integer >= 1", "log_std": "a float in SAC's clip range [-20, 2]",
+              "hold_steps": "an integer >= 0"}
+#: The fit: Adam at this rate on minibatches of this size (the actor is a small MLP; 30 passes
+#: over 40 k samples bring its mean within a few hundredths of the teacher's action).
+FIT_LEARNING_RATE = 1e-3
+FIT_BATCH_SIZE = 256
+
+
+def clone_options(spec: Any) -> dict[str, Any]:
+    """The checked ``clone_from`` entry, or a clear error naming the key, its value and what is allowed."""
+    if not isinstance(spec, dict) or set(spec) != set(CLONE_KEYS):
+        raise ValueError(f"clone_from = {spec!r}: expected a mapping with exactly the keys "
+                         + ", ".join(f"{k} ({v})" for k, v in CLONE_KEYS.items()))
+    for key in ("steps", "epochs", "hold_steps"):
+        value = spec[key]
+        low = 0 if key == "hold_steps" else 1
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"clone_from.{key} = {value!r}: must be {CLONE_KEYS[key]}")
+    log_std = spec["log_std"]
+    if isinstance(log_std, bool) or not isinstance(log_std, (int, float)) or not (
+            math.isfinite(log_std) and -20.0 <= log_std <= 2.0):
+        raise ValueError(f"clone_from.log_std = {log_std!r}: must be {CLONE_KEYS['log_std']}")
+    return {**spec, "log_std": float(log_std)}
+
+
+def teacher_rollout(teacher: Any, env: Any, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(observations, actions): the teacher's deterministic actions on the observations it meets
+    driving ``env`` (a VecNormalize already holding the teacher's statistics, not updating them)
+    for ``steps`` vector steps; actions as the teacher's ``predict`` gives them (in the action space)."""
+    obs_seen, actions = [], []
+    obs = env.reset()
+    for _ in range(steps):
+        action, _ = teacher.predict(obs, deterministic=True)
+        obs_seen.append(np.asarray(obs, dtype=np.float32))
+        actions.append(np.asarray(action, dtype=np.float32))
+        obs, _, _, _ = env.step(action)
+    return np.concatenate(obs_seen), np.concatenate(actions)
+
+
+def fit_actor(model: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, log_std: float,
+              seed: int = 0) -> float:
+    """Fit the off-policy actor's deterministic (squashed-mean) action to ``actions`` by mean squared
+    error in the policy's [-1, 1] scale; then its log-std layer state-independent at ``log_std``.
+    Returns the final mean squared error over all samples (the scale of the action space's [-1, 1])."""
+    import torch
+
+    actor = getattr(model, "actor", None)
+    spread = getattr(actor, "log_std", None)
+    if actor is None or not isinstance(spread, torch.nn.Linear):
+        raise ValueError("clone_from: only SAC's, TQC's and CrossQ's (non-gSDE) actor can be cloned into")
+    if obs.shape[0] != actions.shape[0] or obs.shape[0] == 0:
+        raise ValueError(f"clone_from: {obs.shape[0]} observations against {actions.shape[0]} actions")
+    target = torch.as_tensor(model.policy.scale_action(np.clip(actions, model.action_space.low,
+                                                               model.action_space.high)), dtype=torch.float32)
+    inputs = torch.as_tensor(obs, dtype=torch.float32)
+    optimiser = torch.optim.Adam(actor.parameters(), lr=FIT_LEARNING_RATE)
+    generator = torch.Generator().manual_seed(seed)
+    actor.set_training_mode(True)
+    for _ in range(epochs):
+        for batch in torch.randperm(len(inputs), generator=generator).split(FIT_BATCH_SIZE):
+            loss = torch.nn.functional.mse_loss(actor(inputs[batch], deterministic=True), target[batch])
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+    actor.set_training_mode(False)
+    with torch.no_grad():
+        spread.weight.zero_()
+        spread.bias.fill_(log_std)
+        return float(torch.nn.functional.mse_loss(actor(inputs, deterministic=True), target))
+
+
+def start_from_demonstration(model: Any, env: Any, spec: dict[str, Any], seed: int = 0) -> dict[str, Any]:
+    """Clone the teacher named by ``spec["run"]`` into ``model``'s actor on ``env`` (the training
+    VecNormalize: it takes the teacher's observation statistics, so both read the same inputs) and
+    return a record for train_info (samples, the fit's error, the teacher)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from .train import _algorithm, init_run_folder
+
+    folder = init_run_folder(spec["run"])
+    info = json.loads((folder / "train_info.json").read_text()) if (folder / "train_info.json").is_file() else {}
+    teacher = _algorithm(info.get("algo", "ppo")).load(folder / "model.zip", device="cpu")
+    if not isinstance(env, VecNormalize) or not (folder / "vecnormalize.pkl").is_file():
+        raise ValueError(f"clone_from.run = {spec['run']!r}: the teacher and this run must both normalise "
+                         "observations (a vecnormalize.pkl there and `normalize` here)")
+    if teacher.observation_space.shape != model.observation_space.shape or \
+            teacher.action_space.shape != model.action_space.shape:
+        raise ValueError(f"clone_from.run = {spec['run']!r}: its spaces (observations "
+                         f"{teacher.observation_space.shape}, actions {teacher.action_space.shape}) are not this "
+                         f"run's ({model.observation_space.shape}, {model.action_space.shape})")
+    saved = VecNormalize.load(str(folder / "vecnormalize.pkl"), env.venv)
+    env.obs_rms = saved.obs_rms
+    was_training, env.training = env.training, False
+    try:
+        obs, actions = teacher_rollout(teacher, env, spec["steps"])
+    finally:
+        env.training = was_training
+    error = fit_actor(model, obs, actions, spec["epochs"], spec["log_std"], seed)
+    return {"clone_from": str(spec["run"]), "clone_samples": int(len(obs)), "clone_mse": error}
+
+
+def actor_hold_callback(until_timesteps: int) -> Any:
+    """An SB3 callback: the off-policy actor's optimiser skips its steps until SB3 has counted
+    ``until_timesteps`` (sub-env steps), so the critic (and the entropy coefficient) learn the
+    cloned policy's value first; its own step is given back when training ends."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class HoldActor(BaseCallback):
+        def _on_training_start(self) -> None:
+            optimiser = self.model.actor.optimizer
+            self._step = step = optimiser.step
+
+            def held_step(*args: Any, **kwargs: Any) -> Any:
+                if self.model.num_timesteps < until_timesteps:
+                    return None
+                return step(*args, **kwargs)
+
+            optimiser.step = held_step
+
+        def _on_training_end(self) -> None:
+            self.model.actor.optimizer.step = self._step
+
+        def _on_step(self) -> bool:
+            return True
+
+    return HoldActor()
