@@ -20,9 +20,9 @@ actor's optimiser takes its first step.
 
 from __future__ import annotations
 
-import json
 import math
-from typing import Any
+from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -30,6 +30,8 @@ import numpy as np
 CLONE_KEYS = {"run": "a finished run folder (model.zip, vecnormalize.pkl)", "steps": "an integer >= 1",
               "epochs": "an integer >= 1", "log_std": "a float in SAC's clip range [-20, 2]",
               "hold_steps": "an integer >= 0"}
+#: Optional: TD3+BC's alpha (Fujimoto & Gu 2021) for a behaviour-cloning term kept in the actor's loss.
+OPTIONAL_CLONE_KEYS = {"bc_alpha": "a finite number > 0 (TD3+BC's alpha, 2.5 there)"}
 #: The fit: Adam at this rate on minibatches of this size (the actor is a small MLP; 30 passes
 #: over 40 k samples bring its mean within a few hundredths of the teacher's action).
 FIT_LEARNING_RATE = 1e-3
@@ -38,9 +40,14 @@ FIT_BATCH_SIZE = 256
 
 def clone_options(spec: Any) -> dict[str, Any]:
     """The checked ``clone_from`` entry, or a clear error naming the key, its value and what is allowed."""
-    if not isinstance(spec, dict) or set(spec) != set(CLONE_KEYS):
-        raise ValueError(f"clone_from = {spec!r}: expected a mapping with exactly the keys "
-                         + ", ".join(f"{k} ({v})" for k, v in CLONE_KEYS.items()))
+    if not isinstance(spec, dict) or not set(CLONE_KEYS) <= set(spec) <= set(CLONE_KEYS) | set(OPTIONAL_CLONE_KEYS):
+        raise ValueError(f"clone_from = {spec!r}: expected a mapping with the keys "
+                         + ", ".join(f"{k} ({v})" for k, v in CLONE_KEYS.items()) + " and optionally "
+                         + ", ".join(f"{k} ({v})" for k, v in OPTIONAL_CLONE_KEYS.items()))
+    alpha = spec.get("bc_alpha")
+    if alpha is not None and (isinstance(alpha, bool) or not isinstance(alpha, (int, float))
+                              or not (math.isfinite(alpha) and alpha > 0)):
+        raise ValueError(f"clone_from.bc_alpha = {alpha!r}: must be {OPTIONAL_CLONE_KEYS['bc_alpha']}")
     for key in ("steps", "epochs", "hold_steps"):
         value = spec[key]
         low = 0 if key == "hold_steps" else 1
@@ -99,18 +106,14 @@ def fit_actor(model: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, log
         return float(torch.nn.functional.mse_loss(actor(inputs, deterministic=True), target))
 
 
-def start_from_demonstration(model: Any, env: Any, spec: dict[str, Any], seed: int = 0) -> dict[str, Any]:
-    """Clone the teacher named by ``spec["run"]`` into ``model``'s actor on ``env`` (the training
-    VecNormalize: it takes the teacher's observation statistics, so both read the same inputs) and
-    return a record for train_info (samples, the fit's error, the teacher)."""
+def start_from_demonstration(model: Any, env: Any, teacher: Any, teacher_stats: Path, spec: dict[str, Any],
+                             seed: int = 0) -> dict[str, Any]:
+    """Clone ``teacher`` (an SB3 model; ``teacher_stats`` its vecnormalize.pkl) into ``model``'s
+    actor on ``env`` (the training VecNormalize: it takes the teacher's observation statistics, so
+    both read the same inputs) and return a record for train_info (the teacher, samples, the fit's error)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from .train import _algorithm, init_run_folder
-
-    folder = init_run_folder(spec["run"])
-    info = json.loads((folder / "train_info.json").read_text()) if (folder / "train_info.json").is_file() else {}
-    teacher = _algorithm(info.get("algo", "ppo")).load(folder / "model.zip", device="cpu")
-    if not isinstance(env, VecNormalize) or not (folder / "vecnormalize.pkl").is_file():
+    if not isinstance(env, VecNormalize) or not teacher_stats.is_file():
         raise ValueError(f"clone_from.run = {spec['run']!r}: the teacher and this run must both normalise "
                          "observations (a vecnormalize.pkl there and `normalize` here)")
     if teacher.observation_space.shape != model.observation_space.shape or \
@@ -118,8 +121,7 @@ def start_from_demonstration(model: Any, env: Any, spec: dict[str, Any], seed: i
         raise ValueError(f"clone_from.run = {spec['run']!r}: its spaces (observations "
                          f"{teacher.observation_space.shape}, actions {teacher.action_space.shape}) are not this "
                          f"run's ({model.observation_space.shape}, {model.action_space.shape})")
-    saved = VecNormalize.load(str(folder / "vecnormalize.pkl"), env.venv)
-    env.obs_rms = saved.obs_rms
+    env.obs_rms = VecNormalize.load(str(teacher_stats), env.venv).obs_rms
     was_training, env.training = env.training, False
     try:
         obs, actions = teacher_rollout(teacher, env, spec["steps"])
@@ -129,26 +131,54 @@ def start_from_demonstration(model: Any, env: Any, spec: dict[str, Any], seed: i
     return {"clone_from": str(spec["run"]), "clone_samples": int(len(obs)), "clone_mse": error}
 
 
-def actor_hold_callback(until_timesteps: int) -> Any:
-    """An SB3 callback: the off-policy actor's optimiser skips its steps until SB3 has counted
-    ``until_timesteps`` (sub-env steps), so the critic (and the entropy coefficient) learn the
-    cloned policy's value first; its own step is given back when training ends."""
+def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: float | None = None) -> Any:
+    """An SB3 callback on an off-policy learner's actor optimiser: it skips its steps until SB3 has
+    counted ``until_timesteps`` (sub-env steps), so the critic (and the entropy coefficient) learn
+    the cloned policy's value first. With ``teacher`` and ``bc_alpha``, every later actor step
+    adds TD3+BC's term to the loss SB3 just differentiated: the squared distance of the actor's
+    deterministic action from the teacher's on a fresh replay batch, weighted mean|Q| / alpha, so
+    the policy improves against the critic while staying near its demonstration. The optimiser's
+    own step is given back when training ends."""
+    import torch
     from stable_baselines3.common.callbacks import BaseCallback
+
+    weight = float(bc_alpha) if teacher is not None and bc_alpha is not None else None
 
     class HoldActor(BaseCallback):
         def _on_training_start(self) -> None:
-            optimiser = self.model.actor.optimizer
-            self._step = step = optimiser.step
+            optimiser = cast(Any, self.model).actor.optimizer
+            self._own = optimiser.__dict__.get("step")  # normally none: the class's step
+            step = optimiser.step
 
             def held_step(*args: Any, **kwargs: Any) -> Any:
                 if self.model.num_timesteps < until_timesteps:
                     return None
+                if weight is not None:
+                    self._behaviour_cloning_gradient(weight)
                 return step(*args, **kwargs)
 
             optimiser.step = held_step
 
+        def _behaviour_cloning_gradient(self, alpha: float) -> None:
+            model = cast(Any, self.model)
+            batch = model.replay_buffer.sample(model.batch_size, env=model._vec_normalize_env)
+            obs = batch.observations
+            target, _ = teacher.predict(obs.cpu().numpy(), deterministic=True)
+            target = torch.as_tensor(model.policy.scale_action(target), dtype=torch.float32)
+            action = model.actor(obs, deterministic=True)
+            with torch.no_grad():
+                q = model.critic(obs, action)
+                q_scale = torch.cat(q, dim=1).abs().mean() if isinstance(q, tuple) else q.abs().mean()
+            bc = torch.nn.functional.mse_loss(action, target)
+            (bc * q_scale / alpha).backward()
+            self.logger.record("train/bc_loss", float(bc))
+
         def _on_training_end(self) -> None:
-            self.model.actor.optimizer.step = self._step
+            optimiser = cast(Any, self.model).actor.optimizer
+            if self._own is None:
+                del optimiser.step
+            else:
+                optimiser.step = self._own
 
         def _on_step(self) -> bool:
             return True

@@ -453,6 +453,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
 
     hp = load_hyperparams(algo, env_id, conf_file)
     clone = _clone_spec(algo, hp)
+    teacher = _load_teacher(clone["run"]) if clone is not None else None
     env_kwargs = {**hp.get("env_kwargs", {}), **(extra_env_kwargs or {})}
     n = int(n_envs or hp.get("n_envs", 1))
     total = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 1e5)))
@@ -506,14 +507,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     else:
         model = cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0,
                     tensorboard_log=tb_log, **algo_kwargs)
-        if hp.get("init_from"):
-            _initialise_from(model, env if normalize else None, hp["init_from"])
-        if hp.get("actor_init") is not None:
-            initialise_actor_at_zero(model, hp["actor_init"])
-        if clone is not None:
-            from .clone import start_from_demonstration
-
-            clone_record = start_from_demonstration(model, env, clone, seed)
+        clone_record = _initialise(model, env if normalize else None, hp, clone, teacher, seed)
 
     class WallClock(CheckpointCallback):
         """Checkpoints (model, VecNormalize, SAC's replay buffer) plus the wall time spent so far."""
@@ -538,7 +532,8 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     if clone is not None:
         from .clone import actor_hold_callback
 
-        callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode))
+        callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode,
+                                             teacher[0] if teacher is not None else None, clone.get("bc_alpha")))
     t0 = time.perf_counter()
     try:
         remaining = total * agents_per_episode - (model.num_timesteps if resume_from is not None else 0)
@@ -610,6 +605,29 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
         mean.bias.zero_()
         spread.weight.zero_()
         spread.bias.fill_(log_std)
+
+
+def _initialise(model: Any, env: Any, hp: dict[str, Any], clone: dict[str, Any] | None,
+                teacher: tuple[Any, Path] | None, seed: int) -> dict[str, Any]:
+    """A fresh model's start (``init_from``, ``actor_init`` or ``clone_from``: ``teacher``, the model
+    and statistics ``_load_teacher`` gives); the clone's record for train_info (empty without one).
+    ``env``: the training VecNormalize, or None without one."""
+    if hp.get("init_from"):
+        _initialise_from(model, env, hp["init_from"])
+    if hp.get("actor_init") is not None:
+        initialise_actor_at_zero(model, hp["actor_init"])
+    if clone is None or teacher is None:
+        return {}
+    from .clone import start_from_demonstration
+
+    return start_from_demonstration(model, env, teacher[0], teacher[1], clone, seed)
+
+
+def _load_teacher(run: str) -> tuple[Any, Path]:
+    """(the SB3 model, its vecnormalize.pkl path) of the finished run ``clone_from.run`` names."""
+    folder = init_run_folder(run)
+    info = json.loads((folder / "train_info.json").read_text()) if (folder / "train_info.json").is_file() else {}
+    return _algorithm(info.get("algo", "ppo")).load(folder / "model.zip", device="cpu"), folder / "vecnormalize.pkl"
 
 
 def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:
