@@ -642,7 +642,11 @@ def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:
         raise ValueError("clone_from: not with actor_init or init_from (each sets the actor's start)")
     if not hp.get("normalize"):
         raise ValueError("clone_from: needs `normalize` (the actor reads the teacher's normalised observations)")
-    return clone_options(hp["clone_from"])
+    spec = clone_options(hp["clone_from"])
+    if spec.get("bc_alpha") is not None and algo == "crossq":
+        raise ValueError("clone_from.bc_alpha with algo = 'crossq': the term calls the critic outside its batch "
+                         "renormalisation's training step; it is for ['sac', 'tqc']")
+    return spec
 
 
 def _initialise_from(model: Any, env: Any, init_from: str) -> None:

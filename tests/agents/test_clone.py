@@ -165,3 +165,7 @@ def test_train_with_clone_from_starts_sac_at_the_teacher(tmp_path):
     conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": entry}))
     with pytest.raises(ValueError, match="clone_from with algo = 'ppo'"):
         train("ppo", "MonorailSingleCar-v0", tmp_path / "refused", conf_file=str(conf), progress=False)
+    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
+        **entry, "clone_from": {**entry["clone_from"], "bc_alpha": 2.5}}}))
+    with pytest.raises(ValueError, match="bc_alpha with algo = 'crossq'"):
+        train("crossq", "MonorailSingleCar-v0", tmp_path / "refused", conf_file=str(conf), progress=False)
