@@ -1,5 +1,5 @@
 # Issue 27 (the off-policy floors): sac_line_composite_clone.yml (SAC started from ppo:default's
-# vertical half, its actor held 10 000 steps) with TD3+BC's term kept in the actor's loss after the
+# vertical half, its actor held 10 000 steps) with a TD3+BC-form term kept in the actor's loss after the
 # hold (Fujimoto & Gu 2021, their alpha 2.5): each actor step also pulls the deterministic action
 # towards the teacher's on a replay batch, weighted mean|Q| / alpha. Without it the cloned actor rode
 # worse than its start at every validation checkpoint to 37.5 k (docs/control_operating_range.md).

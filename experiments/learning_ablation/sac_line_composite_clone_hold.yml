@@ -1,7 +1,7 @@
 # Issue 27 (why SAC drifts): sac_line_composite_clone.yml with the actor held for half the run
-# (37 500 train steps instead of 10 000), no TD3+BC term. A diagnostic: if the freed clone rode worse
-# than its start because its critic was young, a critic trained 3.75x longer should not lead it
-# downhill; if it still does, the critic's action gradient is wrong however long it learns here.
+# (37 500 train steps instead of 10 000), no TD3+BC-form term. A diagnostic: if the freed clone rode
+# worse than its start because its critic was young, a critic trained 4.4x longer (35 500 train
+# steps after SB3's 2 000 random-action ones, against 8 000) should not lead it downhill.
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_composite_clone_hold.yml --seed 0 --out runs/line/sac_clone_hold_s0 --eval-freq 12500 --save-freq 12500
 MonorailLine-v1:
   per_car:

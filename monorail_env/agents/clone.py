@@ -1,11 +1,17 @@
-"""A demonstration start for an off-policy learner (SAC, TQC, CrossQ): its actor behaviour-cloned
-from a finished run (the teacher) on the teacher's own rollouts in the training env, then held
-while the critic learns the cloned policy's value, then free.
+"""A demonstration start for an off-policy learner (SAC, TQC): its actor behaviour-cloned from a
+finished run (the teacher) on the teacher's own rollouts in the training env, then held while the
+critic learns, then free, optionally with a TD3+BC-form term that keeps it near the teacher.
 
-Why: started at zero the SAC composite's vertical half spends its first 40 k steps riding worse
-than its start (docs/control_operating_range.md); a random critic pulls a cloned actor off its
-teacher at once, so the actor waits ``hold_steps`` for a critic of its own policy (the
-policy-evaluation warm-up of offline-to-online RL).
+Why: started at zero the SAC composite's vertical half rode worse than its start at its 12.5 k and
+25 k checkpoints and needed 37.5 k steps to get below it (docs/control_operating_range.md). A
+critic initialised at random gives the first actor steps a random direction, so the cloned actor
+waits ``hold_steps`` while the critic learns from the clone's own data (the policy-evaluation
+warm-up of offline-to-online RL). SB3 acts at random for its first ``learning_starts`` (counted in
+sub-env steps, as SB3 counts) and trains nothing then: the critic's warm-up is the hold less those.
+
+The teacher must have been trained on this run's env id with the same observation options (only
+the env id and the spaces are checked; an option that changes what an observation means, with
+the same shapes, is not seen).
 
 The ``clone_from`` entry of a hyperparameter file::
 
@@ -27,11 +33,14 @@ from typing import Any, cast
 import numpy as np
 
 #: The keys of a ``clone_from`` entry and what each must be.
-CLONE_KEYS = {"run": "a finished run folder (model.zip, vecnormalize.pkl)", "steps": "an integer >= 1",
+CLONE_KEYS = {"run": "a finished run folder (model.zip, vecnormalize.pkl, train_info.json)", "steps": "an integer >= 1",
               "epochs": "an integer >= 1", "log_std": "a float in SAC's clip range [-20, 2]",
               "hold_steps": "an integer >= 0"}
-#: Optional: TD3+BC's alpha (Fujimoto & Gu 2021) for a behaviour-cloning term kept in the actor's loss.
+#: Optional: the alpha of a TD3+BC-form term (Fujimoto & Gu 2021) kept in the actor's loss.
 OPTIONAL_CLONE_KEYS = {"bc_alpha": "a finite number > 0 (TD3+BC's alpha, 2.5 there)"}
+#: The algorithms a clone can start: their actors have a mean and a log-std layer and no statistics
+#: of their own (CrossQ's batch renormalisation keeps learning while its actor is held).
+CLONE_ALGOS = ("sac", "tqc")
 #: The fit: Adam at this rate on minibatches of this size (the actor is a small MLP; 30 passes
 #: over 40 k samples bring its mean within a few hundredths of the teacher's action).
 FIT_LEARNING_RATE = 1e-3
@@ -44,6 +53,8 @@ def clone_options(spec: Any) -> dict[str, Any]:
         raise ValueError(f"clone_from = {spec!r}: expected a mapping with the keys "
                          + ", ".join(f"{k} ({v})" for k, v in CLONE_KEYS.items()) + " and optionally "
                          + ", ".join(f"{k} ({v})" for k, v in OPTIONAL_CLONE_KEYS.items()))
+    if not isinstance(spec["run"], str) or not spec["run"]:
+        raise ValueError(f"clone_from.run = {spec['run']!r}: must be {CLONE_KEYS['run']}, as a path")
     alpha = spec.get("bc_alpha")
     if alpha is not None and (isinstance(alpha, bool) or not isinstance(alpha, (int, float))
                               or not (math.isfinite(alpha) and alpha > 0)):
@@ -84,7 +95,7 @@ def fit_actor(model: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, log
     actor = getattr(model, "actor", None)
     spread = getattr(actor, "log_std", None)
     if actor is None or not isinstance(spread, torch.nn.Linear):
-        raise ValueError("clone_from: only SAC's, TQC's and CrossQ's (non-gSDE) actor can be cloned into")
+        raise ValueError("clone_from: only SAC's and TQC's (non-gSDE) actor can be cloned into")
     if obs.shape[0] != actions.shape[0] or obs.shape[0] == 0:
         raise ValueError(f"clone_from: {obs.shape[0]} observations against {actions.shape[0]} actions")
     target = torch.as_tensor(model.policy.scale_action(np.clip(actions, model.action_space.low,
@@ -106,22 +117,35 @@ def fit_actor(model: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, log
         return float(torch.nn.functional.mse_loss(actor(inputs, deterministic=True), target))
 
 
+def teacher_normaliser(teacher_stats: Path) -> Any:
+    """The teacher's own observation normalisation, frozen: its pickled VecNormalize (no venv
+    attached; ``normalize_obs`` needs none)."""
+    import pickle
+
+    with open(teacher_stats, "rb") as f:
+        stats = pickle.load(f)
+    stats.training = False
+    return stats
+
+
 def start_from_demonstration(model: Any, env: Any, teacher: Any, teacher_stats: Path, spec: dict[str, Any],
                              seed: int = 0) -> dict[str, Any]:
     """Clone ``teacher`` (an SB3 model; ``teacher_stats`` its vecnormalize.pkl) into ``model``'s
     actor on ``env`` (the training VecNormalize: it takes the teacher's observation statistics, so
-    both read the same inputs) and return a record for train_info (the teacher, samples, the fit's error)."""
+    both read the same inputs, and goes on updating them as training runs) and return a record for
+    train_info (the teacher, samples, the fit's error)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    if not isinstance(env, VecNormalize) or not teacher_stats.is_file():
-        raise ValueError(f"clone_from.run = {spec['run']!r}: the teacher and this run must both normalise "
-                         "observations (a vecnormalize.pkl there and `normalize` here)")
-    if teacher.observation_space.shape != model.observation_space.shape or \
-            teacher.action_space.shape != model.action_space.shape:
-        raise ValueError(f"clone_from.run = {spec['run']!r}: its spaces (observations "
-                         f"{teacher.observation_space.shape}, actions {teacher.action_space.shape}) are not this "
-                         f"run's ({model.observation_space.shape}, {model.action_space.shape})")
-    env.obs_rms = VecNormalize.load(str(teacher_stats), env.venv).obs_rms
+    where = f"clone_from.run = {spec['run']!r}"
+    stats = teacher_normaliser(teacher_stats) if teacher_stats.is_file() else None
+    if not (isinstance(env, VecNormalize) and env.norm_obs and stats is not None and stats.norm_obs):
+        raise ValueError(f"{where}: the teacher and this run must both normalise observations (a "
+                         "vecnormalize.pkl with norm_obs there, and `normalize` with norm_obs here)")
+    if teacher.observation_space.shape != model.observation_space.shape or teacher.action_space != model.action_space:
+        raise ValueError(f"{where}: its spaces (observations {teacher.observation_space.shape}, actions "
+                         f"{teacher.action_space}) are not this run's ({model.observation_space.shape}, "
+                         f"{model.action_space})")
+    env.obs_rms = stats.obs_rms.copy()
     was_training, env.training = env.training, False
     try:
         obs, actions = teacher_rollout(teacher, env, spec["steps"])
@@ -131,18 +155,21 @@ def start_from_demonstration(model: Any, env: Any, teacher: Any, teacher_stats: 
     return {"clone_from": str(spec["run"]), "clone_samples": int(len(obs)), "clone_mse": error}
 
 
-def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: float | None = None) -> Any:
+def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: float | None = None,
+                        teacher_stats: Path | None = None) -> Any:
     """An SB3 callback on an off-policy learner's actor optimiser: it skips its steps until SB3 has
     counted ``until_timesteps`` (sub-env steps), so the critic (and the entropy coefficient) learn
-    the cloned policy's value first. With ``teacher`` and ``bc_alpha``, every later actor step
-    adds TD3+BC's term to the loss SB3 just differentiated: the squared distance of the actor's
-    deterministic action from the teacher's on a fresh replay batch, weighted mean|Q| / alpha, so
-    the policy improves against the critic while staying near its demonstration. The optimiser's
-    own step is given back when training ends."""
+    first. With ``teacher`` and ``bc_alpha``, every later actor step adds a TD3+BC-form term to the
+    loss SB3 has just differentiated: the squared distance of the actor's deterministic action from
+    the teacher's on a fresh replay batch (each normalised by its own statistics: the student's as
+    they are now, the teacher's frozen from ``teacher_stats``), weighted by the mean |Q| of the
+    critics over alpha. TD3+BC pulls towards the logged action; here the pull is towards the
+    teacher's action at the replayed state. The optimiser's own step is given back when training ends."""
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
     weight = float(bc_alpha) if teacher is not None and bc_alpha is not None else None
+    teacher_norm = teacher_normaliser(teacher_stats) if weight is not None and teacher_stats is not None else None
 
     class HoldActor(BaseCallback):
         def _on_training_start(self) -> None:
@@ -161,10 +188,13 @@ def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: flo
 
         def _behaviour_cloning_gradient(self, alpha: float) -> None:
             model = cast(Any, self.model)
-            batch = model.replay_buffer.sample(model.batch_size, env=model._vec_normalize_env)
-            obs = batch.observations
-            target, _ = teacher.predict(obs.cpu().numpy(), deterministic=True)
-            target = torch.as_tensor(model.policy.scale_action(target), dtype=torch.float32)
+            raw = model.replay_buffer.sample(model.batch_size, env=None).observations.cpu().numpy()
+            student_norm = model._vec_normalize_env
+            ours = student_norm.normalize_obs(raw) if student_norm is not None else raw
+            theirs = teacher_norm.normalize_obs(raw) if teacher_norm is not None else raw
+            target, _ = teacher.predict(theirs, deterministic=True)
+            target = torch.as_tensor(model.policy.scale_action(target), dtype=torch.float32, device=model.device)
+            obs = torch.as_tensor(ours, dtype=torch.float32, device=model.device)
             action = model.actor(obs, deterministic=True)
             with torch.no_grad():
                 q = model.critic(obs, action)

@@ -453,7 +453,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
 
     hp = load_hyperparams(algo, env_id, conf_file)
     clone = _clone_spec(algo, hp)
-    teacher = _load_teacher(clone["run"]) if clone is not None else None
+    teacher = _load_teacher(clone["run"], env_id) if clone is not None else None
     env_kwargs = {**hp.get("env_kwargs", {}), **(extra_env_kwargs or {})}
     n = int(n_envs or hp.get("n_envs", 1))
     total = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 1e5)))
@@ -503,11 +503,14 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
             cast("SAC", model).load_replay_buffer(buffer)
         if (state / "wall_time_s").is_file():
             wall_before = float((state / "wall_time_s").read_text())
+        if (state / "clone.json").is_file():
+            clone_record = json.loads((state / "clone.json").read_text())
         print(f"resuming from {resume_from[0].name} ({steps_done // agents_per_episode} of {total} steps)")
     else:
         model = cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0,
                     tensorboard_log=tb_log, **algo_kwargs)
         clone_record = _initialise(model, env if normalize else None, hp, clone, teacher, seed)
+        (state / "clone.json").write_text(json.dumps(clone_record))  # a resumed run's train_info keeps it
 
     class WallClock(CheckpointCallback):
         """Checkpoints (model, VecNormalize, SAC's replay buffer) plus the wall time spent so far."""
@@ -533,7 +536,8 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
         from .clone import actor_hold_callback
 
         callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode,
-                                             teacher[0] if teacher is not None else None, clone.get("bc_alpha")))
+                                             teacher[0] if teacher is not None else None, clone.get("bc_alpha"),
+                                             teacher[1] if teacher is not None else None))
     t0 = time.perf_counter()
     try:
         remaining = total * agents_per_episode - (model.num_timesteps if resume_from is not None else 0)
@@ -623,30 +627,38 @@ def _initialise(model: Any, env: Any, hp: dict[str, Any], clone: dict[str, Any] 
     return start_from_demonstration(model, env, teacher[0], teacher[1], clone, seed)
 
 
-def _load_teacher(run: str) -> tuple[Any, Path]:
-    """(the SB3 model, its vecnormalize.pkl path) of the finished run ``clone_from.run`` names."""
-    folder = init_run_folder(run)
-    info = json.loads((folder / "train_info.json").read_text()) if (folder / "train_info.json").is_file() else {}
-    return _algorithm(info.get("algo", "ppo")).load(folder / "model.zip", device="cpu"), folder / "vecnormalize.pkl"
+def _load_teacher(run: str, env_id: str) -> tuple[Any, Path]:
+    """(the SB3 model, its vecnormalize.pkl path) of the finished run ``clone_from.run`` names,
+    trained on ``env_id``; or a clear error naming ``clone_from.run``."""
+    try:
+        folder = init_run_folder(run)
+    except ValueError:
+        raise ValueError(f"clone_from.run = {run!r}: no finished run folder (with a model.zip) there, as given or "
+                         "under the repository") from None
+    info_path, record_path = folder / "train_info.json", folder / "env_kwargs.json"
+    if not (info_path.is_file() and record_path.is_file()):
+        raise ValueError(f"clone_from.run = {run!r}: the folder has no train_info.json / env_kwargs.json (the "
+                         "algorithm and env it was trained with)")
+    trained_on = json.loads(record_path.read_text()).get("env_id")
+    if trained_on != env_id:
+        raise ValueError(f"clone_from.run = {run!r}: trained on {trained_on!r}, this run is on {env_id!r}")
+    algo = json.loads(info_path.read_text())["algo"]
+    return _algorithm(algo).load(folder / "model.zip", device="cpu"), folder / "vecnormalize.pkl"
 
 
 def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:
     """The checked ``clone_from`` entry (agents/clone.py), or None where the entry has none."""
     if hp.get("clone_from") is None:
         return None
-    from .clone import clone_options
+    from .clone import CLONE_ALGOS, clone_options
 
-    if algo not in OFF_POLICY_ALGOS:
-        raise ValueError(f"clone_from with algo = {algo!r}: a demonstration start is for {list(OFF_POLICY_ALGOS)}")
+    if algo not in CLONE_ALGOS:
+        raise ValueError(f"clone_from with algo = {algo!r}: a demonstration start is for {list(CLONE_ALGOS)}")
     if hp.get("actor_init") is not None or hp.get("init_from"):
         raise ValueError("clone_from: not with actor_init or init_from (each sets the actor's start)")
     if not hp.get("normalize"):
         raise ValueError("clone_from: needs `normalize` (the actor reads the teacher's normalised observations)")
-    spec = clone_options(hp["clone_from"])
-    if spec.get("bc_alpha") is not None and algo == "crossq":
-        raise ValueError("clone_from.bc_alpha with algo = 'crossq': the term calls the critic outside its batch "
-                         "renormalisation's training step; it is for ['sac', 'tqc']")
-    return spec
+    return clone_options(hp["clone_from"])
 
 
 def _initialise_from(model: Any, env: Any, init_from: str) -> None:

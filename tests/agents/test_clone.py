@@ -24,6 +24,7 @@ GOOD = {"run": "somewhere", "steps": 10, "epochs": 2, "log_std": -2.0, "hold_ste
     ({"log_std": float("nan")}, "clone_from.log_std = nan"),
     ({"bc_alpha": 0.0}, "clone_from.bc_alpha = 0.0"),
     ({"bc_alpha": "big"}, "clone_from.bc_alpha = 'big'"),
+    ({"run": 5}, "clone_from.run = 5"),
 ])
 def test_clone_options_name_the_bad_key_and_what_is_allowed(change, message):
     assert clone_options(dict(GOOD)) == GOOD
@@ -80,23 +81,50 @@ def test_the_held_actor_waits_while_the_critic_learns(hold):
     assert "step" not in model.actor.optimizer.__dict__
 
 
-def test_the_behaviour_cloning_term_keeps_the_actor_near_its_teacher():
-    """With ``bc_alpha`` the free actor's updates carry TD3+BC's term: after the same SAC updates
-    its actions stay nearer the teacher's than without the term (same seeds, same critic start)."""
+@pytest.mark.parametrize("algo", ["sac", "tqc"])
+def test_the_behaviour_cloning_term_keeps_the_actor_near_its_teacher(algo):
+    """With ``bc_alpha`` the free actor's updates carry the TD3+BC-form term: after the same SAC (or
+    TQC: its critics return quantiles) updates its actions stay nearer the teacher's than without
+    the term (same seeds, same critic start)."""
+    import sb3_contrib
     from stable_baselines3 import SAC
 
+    cls, own = (SAC, {}) if algo == "sac" else (sb3_contrib.TQC, {"policy_kwargs": {"n_quantiles": 5}})
     obs = np.random.default_rng(2).uniform(-1, 1, size=(1000, 3)).astype(np.float32)
     teacher = SAC("MlpPolicy", "Pendulum-v1", seed=5, device="cpu")
     taught = teacher.predict(obs, deterministic=True)[0]
     distances = {}
     for alpha in (None, 0.01):
-        model = SAC("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", learning_starts=50, batch_size=64,
-                    learning_rate=3e-3)
+        model = cls("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", learning_starts=50, batch_size=64,
+                    learning_rate=3e-3, **own)
         fit_actor(model, obs, taught, epochs=20, log_std=-2.0)
         model.learn(150, callback=actor_hold_callback(0, teacher, alpha))
         distances[alpha] = float(np.mean((model.predict(obs, deterministic=True)[0] - taught) ** 2))
     assert distances[0.01] < 0.5 * distances[None]
     assert "step" not in model.actor.optimizer.__dict__
+
+
+def test_the_hold_ends_at_its_step_count():
+    """The actor's weights stay as they were through SB3's step ``until`` and move after it (the
+    hold counts SB3's timesteps, not the critic's updates, and starts after learning_starts)."""
+    import torch
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    until = 120
+    snapshots = {}
+
+    class Snapshot(BaseCallback):
+        def _on_step(self):
+            if self.model.num_timesteps in (until - 1, until + 40):
+                snapshots[self.model.num_timesteps] = [p.detach().clone() for p in self.model.actor.parameters()]
+            return True
+
+    model = SAC("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", learning_starts=50, batch_size=32)
+    start = [p.detach().clone() for p in model.actor.parameters()]
+    model.learn(until + 41, callback=[actor_hold_callback(until), Snapshot()])
+    assert all(torch.equal(a, b) for a, b in zip(start, snapshots[until - 1], strict=True))
+    assert any(not torch.equal(a, b) for a, b in zip(start, snapshots[until + 40], strict=True))
 
 
 def _teacher_run(folder, seed=0):
@@ -147,9 +175,10 @@ def test_train_with_clone_from_starts_sac_at_the_teacher(tmp_path):
     student, teacher = SB3Policy(out), SB3Policy(teacher_folder)
     env = gym.make("monorail_env:MonorailSingleCar-v0", episode_duration=1.0)
     obs, _ = env.reset(seed=99)
-    taught, learned = [], []
+    taught, learned, observed = [], [], []
     for _ in range(40):
         action = teacher.predict(obs)[0]
+        observed.append(obs)
         taught.append(action)
         learned.append(student.predict(obs)[0])
         obs, *_ = env.step(action)
@@ -157,15 +186,29 @@ def test_train_with_clone_from_starts_sac_at_the_teacher(tmp_path):
     assert np.mean(taught ** 2) > 0.05  # the teacher does act
     assert np.mean((learned - taught) ** 2) < 0.15 * np.mean(taught ** 2)
 
+    # the same start with the TD3+BC-form term from the first free step: the term's VecNormalize path
+    # (the student's statistics for the actor, the teacher's frozen ones for the teacher) keeps it close
+    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
+        **entry, "clone_from": {**entry["clone_from"], "hold_steps": 0, "bc_alpha": 0.01}}}))
+    train("sac", "MonorailSingleCar-v0", tmp_path / "held", seed=2, conf_file=str(conf), eval_freq=10_000,
+          eval_episodes=1, save_freq=10_000, progress=False)
+    held = SB3Policy(tmp_path / "held")
+    near = np.asarray([held.predict(o)[0] for o in observed])
+    assert np.mean((near - taught) ** 2) < 0.15 * np.mean(taught ** 2)
+
     for change, message in (({"normalize": False}, "needs `normalize`"),
-                            ({"actor_init": {"log_std": -2.0}}, "not with actor_init")):
+                            ({"actor_init": {"log_std": -2.0}}, "not with actor_init"),
+                            ({"init_from": str(teacher_folder)}, "not with actor_init or init_from"),
+                            ({"clone_from": {**entry["clone_from"], "run": str(tmp_path / "nowhere")}},
+                             "clone_from.run = .*no finished run folder")):
         conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {**entry, **change}}))
         with pytest.raises(ValueError, match=message):
             train("sac", "MonorailSingleCar-v0", tmp_path / "refused", conf_file=str(conf), progress=False)
     conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": entry}))
     with pytest.raises(ValueError, match="clone_from with algo = 'ppo'"):
         train("ppo", "MonorailSingleCar-v0", tmp_path / "refused", conf_file=str(conf), progress=False)
-    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
-        **entry, "clone_from": {**entry["clone_from"], "bc_alpha": 2.5}}}))
-    with pytest.raises(ValueError, match="bc_alpha with algo = 'crossq'"):
+    with pytest.raises(ValueError, match="clone_from with algo = 'crossq'"):
         train("crossq", "MonorailSingleCar-v0", tmp_path / "refused", conf_file=str(conf), progress=False)
+    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v1": entry}))
+    with pytest.raises(ValueError, match="trained on 'MonorailSingleCar-v0', this run is on 'MonorailSingleCar-v1'"):
+        train("sac", "MonorailSingleCar-v1", tmp_path / "refused", conf_file=str(conf), progress=False)
