@@ -2,9 +2,9 @@
 # from a demonstration instead of at zero. Its actor is behaviour-cloned from ppo:default's vertical
 # half (agents/pretrained/ppo_per_car_composite_MonorailLine-v1, same env options but the reward's
 # D2-excess weight) on 2 500 vector steps of the teacher's own rollouts (40 000 car samples), its
-# observation statistics the teacher's; the actor's optimiser then waits 10 000 train steps [E]: SB3
-# acts at random for the first 2 000 (learning_starts 8 000 counts car steps), so the critic learns
-# for 8 000, about 16 000 gradient steps (agents/clone.py). Everything else is the nod2x entry's.
+# observation statistics the teacher's; the actor's optimiser then waits 10 000 train steps: SB3 acts
+# at random for the first 2 000 (learning_starts 8 000 counts car steps), so the critic learns for
+# 8 000, about 4 000 gradient steps (2 per vector step of 4 trains; agents/clone.py). Everything else is the nod2x entry's.
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_composite_clone.yml --seed 0 --out runs/line/sac_clone_s0 --eval-freq 12500 --save-freq 12500
 MonorailLine-v1:
   per_car:

@@ -3,7 +3,7 @@ finished run (the teacher) on the teacher's own rollouts in the training env, th
 critic learns, then free, optionally with a TD3+BC-form term that keeps it near the teacher.
 
 Why: started at zero the SAC composite's vertical half rode worse than its start at its 12.5 k and
-25 k checkpoints and needed 37.5 k steps to get below it (docs/control_operating_range.md). A
+25 k checkpoints; training seed 0 got below it from 37.5 k, seed 1 never (docs/control_operating_range.md). A
 critic initialised at random gives the first actor steps a random direction, so the cloned actor
 waits ``hold_steps`` while the critic learns from the clone's own data (the policy-evaluation
 warm-up of offline-to-online RL). SB3 acts at random for its first ``learning_starts`` (counted in
@@ -33,7 +33,8 @@ from typing import Any, cast
 import numpy as np
 
 #: The keys of a ``clone_from`` entry and what each must be.
-CLONE_KEYS = {"run": "a finished run folder (model.zip, vecnormalize.pkl, train_info.json)", "steps": "an integer >= 1",
+CLONE_KEYS = {"run": "a finished run folder (model.zip, vecnormalize.pkl, train_info.json, env_kwargs.json)",
+              "steps": "an integer >= 1",
               "epochs": "an integer >= 1", "log_std": "a float in SAC's clip range [-20, 2]",
               "hold_steps": "an integer >= 0"}
 #: Optional: the alpha of a TD3+BC-form term (Fujimoto & Gu 2021) kept in the actor's loss.

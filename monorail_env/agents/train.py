@@ -642,7 +642,9 @@ def _load_teacher(run: str, env_id: str) -> tuple[Any, Path]:
     trained_on = json.loads(record_path.read_text()).get("env_id")
     if trained_on != env_id:
         raise ValueError(f"clone_from.run = {run!r}: trained on {trained_on!r}, this run is on {env_id!r}")
-    algo = json.loads(info_path.read_text())["algo"]
+    algo = json.loads(info_path.read_text()).get("algo")
+    if algo not in ALGOS:
+        raise ValueError(f"clone_from.run = {run!r}: its train_info.json names algo {algo!r}, not one of {list(ALGOS)}")
     return _algorithm(algo).load(folder / "model.zip", device="cpu"), folder / "vecnormalize.pkl"
 
 

@@ -105,8 +105,8 @@ def test_the_behaviour_cloning_term_keeps_the_actor_near_its_teacher(algo):
 
 
 def test_the_hold_ends_at_its_step_count():
-    """The actor's weights stay as they were through SB3's step ``until`` and move after it (the
-    hold counts SB3's timesteps, not the critic's updates, and starts after learning_starts)."""
+    """The actor's weights stay as they were until SB3's step ``until`` and move after it (the hold
+    counts SB3's timesteps from 0, learning_starts included, not the critic's updates)."""
     import torch
     from stable_baselines3 import SAC
     from stable_baselines3.common.callbacks import BaseCallback
@@ -125,6 +125,41 @@ def test_the_hold_ends_at_its_step_count():
     model.learn(until + 41, callback=[actor_hold_callback(until), Snapshot()])
     assert all(torch.equal(a, b) for a, b in zip(start, snapshots[until - 1], strict=True))
     assert any(not torch.equal(a, b) for a, b in zip(start, snapshots[until + 40], strict=True))
+
+
+def test_a_teacher_that_does_not_fit_is_refused_by_name(tmp_path):
+    """``start_from_demonstration`` refuses a teacher whose action bounds differ (same shapes), one
+    without normalised observations, and ``_load_teacher`` a folder without its records."""
+    import pickle
+
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from monorail_env.agents.clone import start_from_demonstration
+    from monorail_env.agents.train import _load_teacher
+
+    env = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
+    stats = tmp_path / "vecnormalize.pkl"
+    env.save(str(stats))
+    student = SAC("MlpPolicy", env, seed=0, device="cpu")
+    spec = {**GOOD, "run": "teacher"}
+    rescaled = DummyVecEnv([lambda: gym.wrappers.RescaleAction(gym.make("Pendulum-v1"), -1.0, 1.0)])
+    with pytest.raises(ValueError, match="clone_from.run = 'teacher': its spaces"):
+        start_from_demonstration(student, env, PPO("MlpPolicy", rescaled, device="cpu"), stats, spec)
+    raw = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]), norm_obs=False)
+    with open(tmp_path / "raw.pkl", "wb") as f:
+        pickle.dump(raw, f)
+    with pytest.raises(ValueError, match="must both normalise observations"):
+        start_from_demonstration(student, env, PPO("MlpPolicy", env, device="cpu"), tmp_path / "raw.pkl", spec)
+    folder = tmp_path / "bare"
+    folder.mkdir()
+    PPO("MlpPolicy", env, device="cpu").save(folder / "model.zip")
+    with pytest.raises(ValueError, match="has no train_info.json"):
+        _load_teacher(str(folder), "Pendulum-v1")
+    (folder / "env_kwargs.json").write_text(json.dumps({"env_id": "Pendulum-v1"}))
+    (folder / "train_info.json").write_text(json.dumps({}))
+    with pytest.raises(ValueError, match="names algo None"):
+        _load_teacher(str(folder), "Pendulum-v1")
 
 
 def _teacher_run(folder, seed=0):
