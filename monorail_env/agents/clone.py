@@ -27,7 +27,6 @@ actor's optimiser takes its first step.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
@@ -118,27 +117,15 @@ def fit_actor(model: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, log
         return float(torch.nn.functional.mse_loss(actor(inputs, deterministic=True), target))
 
 
-def teacher_normaliser(teacher_stats: Path) -> Any:
-    """The teacher's own observation normalisation, frozen: its pickled VecNormalize (no venv
-    attached; ``normalize_obs`` needs none)."""
-    import pickle
-
-    with open(teacher_stats, "rb") as f:
-        stats = pickle.load(f)
-    stats.training = False
-    return stats
-
-
-def start_from_demonstration(model: Any, env: Any, teacher: Any, teacher_stats: Path, spec: dict[str, Any],
+def start_from_demonstration(model: Any, env: Any, teacher: Any, stats: Any, spec: dict[str, Any],
                              seed: int = 0) -> dict[str, Any]:
-    """Clone ``teacher`` (an SB3 model; ``teacher_stats`` its vecnormalize.pkl) into ``model``'s
-    actor on ``env`` (the training VecNormalize: it takes the teacher's observation statistics, so
-    both read the same inputs, and goes on updating them as training runs) and return a record for
-    train_info (the teacher, samples, the fit's error)."""
+    """Clone ``teacher`` (an SB3 model; ``stats`` its frozen VecNormalize, or None without one) into
+    ``model``'s actor on ``env`` (the training VecNormalize: it takes the teacher's observation
+    statistics, so both read the same inputs, and goes on updating them as training runs) and
+    return a record for train_info (the teacher, samples, the fit's error)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     where = f"clone_from.run = {spec['run']!r}"
-    stats = teacher_normaliser(teacher_stats) if teacher_stats.is_file() else None
     if not (isinstance(env, VecNormalize) and env.norm_obs and stats is not None and stats.norm_obs):
         raise ValueError(f"{where}: the teacher and this run must both normalise observations (a "
                          "vecnormalize.pkl with norm_obs there, and `normalize` with norm_obs here)")
@@ -157,20 +144,19 @@ def start_from_demonstration(model: Any, env: Any, teacher: Any, teacher_stats: 
 
 
 def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: float | None = None,
-                        teacher_stats: Path | None = None) -> Any:
+                        teacher_norm: Any = None) -> Any:
     """An SB3 callback on an off-policy learner's actor optimiser: it skips its steps until SB3 has
     counted ``until_timesteps`` (sub-env steps), so the critic (and the entropy coefficient) learn
     first. With ``teacher`` and ``bc_alpha``, every later actor step adds a TD3+BC-form term to the
     loss SB3 has just differentiated: the squared distance of the actor's deterministic action from
     the teacher's on a fresh replay batch (each normalised by its own statistics: the student's as
-    they are now, the teacher's frozen from ``teacher_stats``), weighted by the mean |Q| of the
+    they are now, the teacher's through its frozen VecNormalize ``teacher_norm``), weighted by the mean |Q| of the
     critics over alpha. TD3+BC pulls towards the logged action; here the pull is towards the
     teacher's action at the replayed state. The optimiser's own step is given back when training ends."""
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
     weight = float(bc_alpha) if teacher is not None and bc_alpha is not None else None
-    teacher_norm = teacher_normaliser(teacher_stats) if weight is not None and teacher_stats is not None else None
 
     class HoldActor(BaseCallback):
         def _on_training_start(self) -> None:

@@ -532,12 +532,11 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     ]
     lagrangian = _lagrangian(hp, env_kwargs, state / "lagrangian.csv", agents_per_episode)
     callbacks += lagrangian
-    if clone is not None:
+    if clone is not None and teacher is not None:
         from .clone import actor_hold_callback
 
-        callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode,
-                                             teacher[0] if teacher is not None else None, clone.get("bc_alpha"),
-                                             teacher[1] if teacher is not None else None))
+        callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode, teacher[0],
+                                             clone.get("bc_alpha"), teacher[1]))
     t0 = time.perf_counter()
     try:
         remaining = total * agents_per_episode - (model.num_timesteps if resume_from is not None else 0)
@@ -612,9 +611,9 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
 
 
 def _initialise(model: Any, env: Any, hp: dict[str, Any], clone: dict[str, Any] | None,
-                teacher: tuple[Any, Path] | None, seed: int) -> dict[str, Any]:
+                teacher: tuple[Any, Any] | None, seed: int) -> dict[str, Any]:
     """A fresh model's start (``init_from``, ``actor_init`` or ``clone_from``: ``teacher``, the model
-    and statistics ``_load_teacher`` gives); the clone's record for train_info (empty without one).
+    and frozen VecNormalize ``_load_teacher`` gives); the clone's record for train_info (empty without one).
     ``env``: the training VecNormalize, or None without one."""
     if hp.get("init_from"):
         _initialise_from(model, env, hp["init_from"])
@@ -627,9 +626,9 @@ def _initialise(model: Any, env: Any, hp: dict[str, Any], clone: dict[str, Any] 
     return start_from_demonstration(model, env, teacher[0], teacher[1], clone, seed)
 
 
-def _load_teacher(run: str, env_id: str) -> tuple[Any, Path]:
-    """(the SB3 model, its vecnormalize.pkl path) of the finished run ``clone_from.run`` names,
-    trained on ``env_id``; or a clear error naming ``clone_from.run``."""
+def _load_teacher(run: str, env_id: str) -> tuple[Any, Any]:
+    """(the SB3 model, its frozen VecNormalize or None) of the finished run ``clone_from.run`` names,
+    trained on ``env_id`` (read by ``load_policy``); or a clear error naming ``clone_from.run``."""
     try:
         folder = init_run_folder(run)
     except ValueError:
@@ -645,7 +644,8 @@ def _load_teacher(run: str, env_id: str) -> tuple[Any, Path]:
     algo = json.loads(info_path.read_text()).get("algo")
     if algo not in ALGOS:
         raise ValueError(f"clone_from.run = {run!r}: its train_info.json names algo {algo!r}, not one of {list(ALGOS)}")
-    return _algorithm(algo).load(folder / "model.zip", device="cpu"), folder / "vecnormalize.pkl"
+    model, norm, _ = load_policy(folder)
+    return model, norm
 
 
 def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:

@@ -130,8 +130,6 @@ def test_the_hold_ends_at_its_step_count():
 def test_a_teacher_that_does_not_fit_is_refused_by_name(tmp_path):
     """``start_from_demonstration`` refuses a teacher whose action bounds differ (same shapes), one
     without normalised observations, and ``_load_teacher`` a folder without its records."""
-    import pickle
-
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -139,18 +137,16 @@ def test_a_teacher_that_does_not_fit_is_refused_by_name(tmp_path):
     from monorail_env.agents.train import _load_teacher
 
     env = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
-    stats = tmp_path / "vecnormalize.pkl"
-    env.save(str(stats))
+    stats = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]), training=False)
     student = SAC("MlpPolicy", env, seed=0, device="cpu")
     spec = {**GOOD, "run": "teacher"}
     rescaled = DummyVecEnv([lambda: gym.wrappers.RescaleAction(gym.make("Pendulum-v1"), -1.0, 1.0)])
     with pytest.raises(ValueError, match="clone_from.run = 'teacher': its spaces"):
         start_from_demonstration(student, env, PPO("MlpPolicy", rescaled, device="cpu"), stats, spec)
     raw = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]), norm_obs=False)
-    with open(tmp_path / "raw.pkl", "wb") as f:
-        pickle.dump(raw, f)
-    with pytest.raises(ValueError, match="must both normalise observations"):
-        start_from_demonstration(student, env, PPO("MlpPolicy", env, device="cpu"), tmp_path / "raw.pkl", spec)
+    for missing in (raw, None):
+        with pytest.raises(ValueError, match="must both normalise observations"):
+            start_from_demonstration(student, env, PPO("MlpPolicy", env, device="cpu"), missing, spec)
     folder = tmp_path / "bare"
     folder.mkdir()
     PPO("MlpPolicy", env, device="cpu").save(folder / "model.zip")
