@@ -1,0 +1,87 @@
+"""experiments/critic_bias.py's soft return, its cut at a time-limit end, its checkpoint list and its
+reading of the two critics, against closed forms and a brute-force double sum."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "critic_bias.py"
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("critic_bias", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_steady_reward_gives_the_geometric_sum_and_the_entropy_bonus_starts_one_step_later():
+    m = _module()
+    steps, gamma, reward, alpha, log_pi = 40, 0.9, 2.0, 0.3, -1.5
+    g = m.soft_returns(np.full((steps, 1), reward), np.full((steps, 1), log_pi), alpha, gamma)[:, 0]
+    left = steps - np.arange(steps)  # steps from t to the end, t included
+    bonus = -alpha * log_pi * gamma * (1 - gamma ** (left - 1)) / (1 - gamma)
+    closed = reward * (1 - gamma ** left) / (1 - gamma) + bonus
+    np.testing.assert_allclose(g, closed, rtol=1e-12)
+
+
+def test_the_backward_sum_equals_the_definition_summed_forwards():
+    m = _module()
+    rng = np.random.default_rng(3)
+    rewards, log_pi = rng.normal(size=(25, 3)), rng.normal(size=(25, 3))
+    alpha, gamma = 0.05, 0.97
+    g = m.soft_returns(rewards, log_pi, alpha, gamma)
+    for t in (0, 7, 24):
+        k = np.arange(len(rewards) - t)[:, None]
+        brute = rewards[t] + (gamma ** k[1:] * (rewards[t + 1:] - alpha * log_pi[t + 1:])).sum(axis=0)
+        np.testing.assert_allclose(g[t], brute, rtol=1e-12)
+
+
+def test_a_time_limit_end_cuts_five_horizons_and_a_termination_cuts_nothing():
+    m = _module()
+    assert m.usable_steps(2500, terminated=False, gamma=0.98) == 2250
+    assert m.usable_steps(2500, terminated=True, gamma=0.98) == 2500
+    assert m.usable_steps(100, terminated=False, gamma=0.98) == 0
+
+
+def test_soft_returns_refuses_bad_shapes_and_discounts():
+    m = _module()
+    with pytest.raises(ValueError, match="same"):
+        m.soft_returns(np.zeros((3, 2)), np.zeros((3, 1)), 0.1, 0.9)
+    with pytest.raises(ValueError, match="gamma = 1.0"):
+        m.soft_returns(np.zeros((3, 2)), np.zeros((3, 2)), 0.1, 1.0)
+
+
+def test_checkpoints_pairs_each_model_with_its_statistics_in_step_order(tmp_path):
+    m = _module()
+    ck = tmp_path / "run" / "checkpoints"
+    ck.mkdir(parents=True)
+    for n in (200, 50, 100):
+        (ck / f"sac_MonorailLine-v1_{n}_steps.zip").touch()
+    for n in (50, 200):  # 100 has no statistics: not a checkpoint that can be read
+        (ck / f"sac_MonorailLine-v1_vecnormalize_{n}_steps.pkl").touch()
+    (ck / "sac_MonorailLine-v1_replay_buffer_200_steps.zip").touch()
+    assert [(step, model.name) for step, model, _ in m.checkpoints(tmp_path / "run")] == [
+        (50, "sac_MonorailLine-v1_50_steps.zip"), (200, "sac_MonorailLine-v1_200_steps.zip")]
+    with pytest.raises(FileNotFoundError, match="no checkpoints"):
+        m.checkpoints(tmp_path / "empty")
+
+
+def test_the_critic_value_is_sacs_smaller_twin_and_tqcs_mean_quantile():
+    m = _module()
+
+    class Twin:
+        critic = staticmethod(lambda obs, act: (torch.tensor([[1.0], [5.0]]), torch.tensor([[2.0], [3.0]])))
+
+    class Quantiles:
+        critic = staticmethod(lambda obs, act: torch.arange(12.0).reshape(2, 2, 3))
+
+    assert m._critic_value(Twin, None, None).tolist() == [1.0, 3.0]
+    assert m._critic_value(Quantiles, None, None).tolist() == [2.5, 8.5]
