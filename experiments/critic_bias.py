@@ -190,8 +190,9 @@ def main(argv: list[str] | None = None) -> int:
     plt = pyplot()
     fig, axes = plt.subplots(1, 3 if teacher else 2, figsize=(14 if teacher else 10, 4))
     for name, g in table.groupby("run", sort=False):
-        axes[0].plot(g["timesteps"], g["q_mean"], marker="o", label=f"{name}: critic")
-        axes[0].plot(g["timesteps"], g["soft_return_mean"], marker="x", ls="--", label=f"{name}: realised")
+        (line,) = axes[0].plot(g["timesteps"], g["q_mean"], marker="o", label=f"{name}: critic")
+        axes[0].plot(g["timesteps"], g["soft_return_mean"], marker="x", ls="--", color=line.get_color(),
+                     label=f"{name}: realised")
         axes[1].plot(g["timesteps"], g["bias_mean"], marker="o", label=name)
         if teacher:
             axes[2].plot(g["timesteps"], g["prefer_own_over_teacher_mean"], marker="o", label=name)
