@@ -43,6 +43,8 @@ from monorail_env.agents.train import EVAL_SEED_OFFSET, load_policy, make_envs
 from monorail_env.plotting import pyplot
 from monorail_env.resume import staged_outputs
 
+#: The torch seed of the actions sampled on each checkpoint's rollout.
+ACTION_SEED = 0
 #: Horizons of the discount (1 / (1 - gamma) steps each) cut from the end of a time-limited episode.
 TAIL_HORIZONS = 5
 
@@ -113,6 +115,7 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
         model.ent_coef_tensor)
     agents = venv.num_envs  # SB3 counts a step of every car; the curve counts train steps
     q_all, g_all, prefer = [], [], []
+    torch.manual_seed(ACTION_SEED)  # the sampled actions: every checkpoint's the same draw, run to run
     try:
         env.seed(int(info["seed"]) + EVAL_SEED_OFFSET)
         for _ in range(episodes):
