@@ -21,7 +21,9 @@ are left out (the sum is cut there; gamma^250 = 0.006 at gamma 0.98); an episode
 
 With ``--teacher`` (the run its actor was cloned from) it also records the critic's preference for
 the actor's own deterministic action over the teacher's at the same state, ``Q(s, mu(s)) - Q(s,
-a_teacher)``: what the critic tells the actor it gains by leaving its demonstration.
+a_teacher)``: what the critic tells the actor it gains by leaving its demonstration, and how far the
+actor's action has moved from the teacher's (the RMS difference on the policy's [-1, 1] scale, beside
+the spread of the actions the critic learned from).
 
 Writes ``critic_bias.csv`` (one row per run and checkpoint), ``critic_bias.md`` and
 ``critic_bias.png`` (staged, moved in whole).
@@ -114,7 +116,7 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
     alpha = float(torch.exp(model.log_ent_coef.detach())) if model.log_ent_coef is not None else float(
         model.ent_coef_tensor)
     agents = venv.num_envs  # SB3 counts a step of every car; the curve counts train steps
-    q_all, g_all, prefer = [], [], []
+    q_all, g_all, prefer, moved = [], [], [], []
     torch.manual_seed(ACTION_SEED)  # the sampled actions: every checkpoint's the same draw, run to run
     try:
         env.seed(int(info["seed"]) + EVAL_SEED_OFFSET)
@@ -134,6 +136,7 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
                         taught = torch.as_tensor(model.policy.scale_action(
                             np.clip(taught, model.action_space.low, model.action_space.high)), dtype=torch.float32)
                         prefer.append((_critic_value(model, x, mean_action) - _critic_value(model, x, taught)).numpy())
+                        moved.append((mean_action - taught).numpy())
                 action = model.policy.unscale_action(sampled.numpy())
                 obs, reward, done, infos = env.step(action)
                 r_ep.append(np.asarray(reward, dtype=float))
@@ -156,7 +159,8 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
            "correlation": float(np.corrcoef(q, g)[0, 1])}
     if prefer:
         p = np.concatenate(prefer)
-        row.update(prefer_own_over_teacher_mean=float(p.mean()), prefer_own_share=float((p > 0).mean()))
+        row.update(prefer_own_over_teacher_mean=float(p.mean()), prefer_own_share=float((p > 0).mean()),
+                   own_minus_teacher_rms=float(np.sqrt(np.mean(np.concatenate(moved) ** 2))))
     return row
 
 
