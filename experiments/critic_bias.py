@@ -7,7 +7,7 @@ beside the realised soft return, per saved checkpoint of a SAC or TQC run.
         --out docs/control_operating_range/critic_bias
 
 For every checkpoint (``checkpoints/<algo>_<env>_<n>_steps.zip`` with its VecNormalize) the policy
-drives the run's own validation windows (seed + 1 000 000, the beams of its ``learning_curve.csv``)
+drives the run's own first validation windows (seed + 1 000 000, the beams of its ``learning_curve.csv``, in order)
 acting as it trains, by sampling. At each car step it records the critic's value of the state and
 the sampled action as the actor reads it (SAC: the smaller twin; TQC: the mean of every quantile),
 the reward and the action's log-probability. The realised soft return is what SAC's and TQC's
@@ -87,6 +87,26 @@ def checkpoints(run: Path) -> list[tuple[int, Path, Path]]:
     return sorted(found)
 
 
+def entropy_coefficient(model: Any) -> float:
+    """SAC's and TQC's alpha: learned (``ent_coef='auto...'``: the exponent of ``log_ent_coef``) or fixed."""
+    import torch
+
+    if model.log_ent_coef is not None:
+        return float(torch.exp(model.log_ent_coef.detach()).item())
+    return float(model.ent_coef_tensor.item())
+
+
+def check_run(run: Path) -> None:
+    """A clear error, naming the folder, if ``run`` is not a finished ``monorail train`` SAC/TQC run."""
+    for name in ("train_info.json", "env_kwargs.json"):
+        if not (run / name).is_file():
+            raise FileNotFoundError(f"--run {run}: no {name} (a finished `monorail train --algo sac|tqc` run folder)")
+    algo = json.loads((run / "train_info.json").read_text()).get("algo")
+    if algo not in ("sac", "tqc"):
+        raise ValueError(f"--run {run}: algo {algo!r}; this reads SAC's or TQC's critic only")
+    checkpoints(run)
+
+
 def _critic_value(model: Any, obs: Any, actions: Any) -> Any:
     """The value the actor climbs: SAC's smaller twin, TQC's mean over critics and quantiles."""
     import torch
@@ -113,16 +133,15 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
                      per_car=record.get("per_car", False))
     env = VecNormalize.load(str(norm_path), venv)
     env.training, env.norm_reward = False, False
-    alpha = float(torch.exp(model.log_ent_coef.detach())) if model.log_ent_coef is not None else float(
-        model.ent_coef_tensor)
+    alpha = entropy_coefficient(model)
     agents = venv.num_envs  # SB3 counts a step of every car; the curve counts train steps
     q_all, g_all, prefer, moved = [], [], [], []
     torch.manual_seed(ACTION_SEED)  # the sampled actions: every checkpoint's the same draw, run to run
     try:
         env.seed(int(info["seed"]) + EVAL_SEED_OFFSET)
-        for _ in range(episodes):
-            obs = env.reset()
-            q_ep, r_ep, logp_ep = [], [], []
+        obs = env.reset()  # once: the vec env resets itself at each episode's end, so the windows
+        for _ in range(episodes):  # read are the validation curve's first ones, in its order
+            q_ep, r_ep, logp_ep, prefer_ep, moved_ep = [], [], [], [], []
             while True:
                 with torch.no_grad():
                     x = torch.as_tensor(obs, dtype=torch.float32)
@@ -135,8 +154,9 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
                         taught, _ = teacher[0].predict(teacher[1].normalize_obs(raw), deterministic=True)
                         taught = torch.as_tensor(model.policy.scale_action(
                             np.clip(taught, model.action_space.low, model.action_space.high)), dtype=torch.float32)
-                        prefer.append((_critic_value(model, x, mean_action) - _critic_value(model, x, taught)).numpy())
-                        moved.append((mean_action - taught).numpy())
+                        prefer_ep.append((_critic_value(model, x, mean_action)
+                                          - _critic_value(model, x, taught)).numpy())
+                        moved_ep.append((mean_action - taught).numpy())
                 action = model.policy.unscale_action(sampled.numpy())
                 obs, reward, done, infos = env.step(action)
                 r_ep.append(np.asarray(reward, dtype=float))
@@ -147,6 +167,9 @@ def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: i
             keep = usable_steps(len(r_ep), terminated, gamma)
             q_all.append(np.array(q_ep)[:keep].ravel())
             g_all.append(returns[:keep].ravel())
+            if teacher is not None:  # over the same steps as the values
+                prefer.append(np.array(prefer_ep)[:keep].ravel())
+                moved.append(np.array(moved_ep)[:keep].ravel())
     finally:
         env.close()
     q, g = np.concatenate(q_all), np.concatenate(g_all)
@@ -176,11 +199,22 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes = {args.episodes}: must be >= 1")
     teacher = None
     if args.teacher:
+        if not (Path(args.teacher) / "model.zip").is_file():
+            parser.error(f"--teacher = {args.teacher!r}: not a run folder with model.zip")
         model, norm, _ = load_policy(args.teacher)
         if norm is None:
             parser.error(f"--teacher = {args.teacher!r}: has no vecnormalize.pkl")
         teacher = (model, norm)
     jobs = []
+    for spec in args.run:
+        if "=" not in spec:
+            parser.error(f"--run = {spec!r}: expected NAME=run_folder")
+        name, folder = spec.rsplit("=", 1)
+        run = Path(folder)
+        try:
+            check_run(run)  # every run before the first is measured
+        except (FileNotFoundError, ValueError) as error:
+            parser.error(str(error))
     for spec in args.run:
         name, folder = spec.rsplit("=", 1)
         run = Path(folder)

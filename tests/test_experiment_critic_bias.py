@@ -85,3 +85,49 @@ def test_the_critic_value_is_sacs_smaller_twin_and_tqcs_mean_quantile():
 
     assert m._critic_value(Twin, None, None).tolist() == [1.0, 3.0]
     assert m._critic_value(Quantiles, None, None).tolist() == [2.5, 8.5]
+
+
+@pytest.mark.parametrize("algo", ["sac", "tqc"])
+def test_real_critics_give_one_value_per_sample_and_alpha_is_read_learned_or_fixed(algo):
+    """SB3's and sb3-contrib's own models (not stand-ins): the value is the smaller twin / the mean
+    quantile of the real critic's output, and alpha is the learned one's exponent or the fixed one."""
+    import gymnasium as gym
+    import sb3_contrib
+    import stable_baselines3 as sb3
+
+    m = _module()
+    cls = sb3.SAC if algo == "sac" else sb3_contrib.TQC
+    env = gym.make("Pendulum-v1")
+    learned = cls("MlpPolicy", env, ent_coef="auto_0.01", policy_kwargs={"net_arch": [8]}, device="cpu", seed=0)
+    fixed = cls("MlpPolicy", env, ent_coef=0.25, policy_kwargs={"net_arch": [8]}, device="cpu", seed=0)
+    assert m.entropy_coefficient(learned) == pytest.approx(0.01)
+    assert m.entropy_coefficient(fixed) == pytest.approx(0.25)
+    obs = torch.zeros((5, 3))
+    actions = torch.linspace(-1, 1, 5).reshape(5, 1)
+    with torch.no_grad():
+        value = m._critic_value(learned, obs, actions)
+        raw = learned.critic(obs, actions)
+    assert value.shape == (5,)
+    expected = torch.min(torch.cat(raw, dim=1), dim=1).values if algo == "sac" else raw.mean(dim=(1, 2))
+    torch.testing.assert_close(value, expected)
+
+
+def test_check_run_names_the_folder_and_what_it_lacks(tmp_path):
+    m = _module()
+    with pytest.raises(FileNotFoundError, match="no train_info.json"):
+        m.check_run(tmp_path)
+    (tmp_path / "train_info.json").write_text('{"algo": "ppo"}')
+    (tmp_path / "env_kwargs.json").write_text("{}")
+    with pytest.raises(ValueError, match="algo 'ppo'"):
+        m.check_run(tmp_path)
+    (tmp_path / "train_info.json").write_text('{"algo": "sac"}')
+    with pytest.raises(FileNotFoundError, match="no checkpoints"):
+        m.check_run(tmp_path)
+
+
+def test_a_run_without_a_name_is_refused_by_name(tmp_path, capsys):
+    m = _module()
+    with pytest.raises(SystemExit):
+        m.main(["--run", str(tmp_path), "--out", str(tmp_path / "out")])
+    assert "expected NAME=run_folder" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
