@@ -2,7 +2,7 @@
 # demonstration start, freed after the hold, no TD3+BC-form term) with the cloned actor's spread
 # log_std -1 (sigma 0.37 before the tanh) instead of -2 (0.14) while it is held. Why: freed, the
 # clone climbs its critic's ranking of actions, which rates the actor's own action above the
-# teacher's at 80-99 % of the states it visits while the realised return falls
+# teacher's at 83-98 % of the states it visits while the realised return falls
 # (experiments/critic_bias.py; docs/control_operating_range.md, "What the critic says when the
 # clone is freed"). A critic that has seen actions three times as far from the demonstration
 # during the hold has more to rank them by. Everything else is the clone's entry.

@@ -2,9 +2,10 @@
 # demonstration start, freed after the hold, no TD3+BC-form term) with TQC in SAC's place (sb3-contrib;
 # truncated quantile critics, Kuznetsov et al. 2020: 2 critics of 25 quantiles, the top 2 of each
 # dropped from the target, sb3-contrib's defaults). Why: freed, the cloned SAC actor lowered the very
-# return it is trained on, while its critic's value estimate (sac_diagnosis.py's, read off the actor loss) rose above the realised one
-# (docs/control_operating_range.md, "What the critic says when the clone is freed"); TQC's truncation
-# is the off-policy literature's answer to a critic that overestimates. Everything else is the clone's entry.
+# return it is trained on, while its critic's value estimate (sac_diagnosis.py's, read off the actor
+# loss) rose above the realised one; TQC's truncation is the off-policy literature's answer to a
+# critic that overestimates. What came of it: docs/control_operating_range.md, "TQC from the
+# demonstration on validation". Everything else is the clone's entry.
 # monorail train --algo tqc --env MonorailLine-v1 --conf-file experiments/learning_ablation/tqc_line_composite_clone.yml --seed 0 --out runs/line/tqc_clone_s0 --eval-freq 12500 --save-freq 12500
 MonorailLine-v1:
   per_car:
