@@ -3,23 +3,14 @@ reading of the two critics, against closed forms and a brute-force double sum.""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
-
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "critic_bias.py"
+from experiment_script import load_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("critic_bias", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("critic_bias")
 
 
 def test_a_steady_reward_gives_the_geometric_sum_and_the_entropy_bonus_starts_one_step_later():

@@ -2,22 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pandas as pd
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "curve_d2.py"
+from experiment_script import load_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("curve_d2", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("curve_d2")
 
 
 def _frame(m) -> pd.DataFrame:

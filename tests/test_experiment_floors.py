@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pandas as pd
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "operating_range_floors.py"
+from experiment_script import load_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("operating_range_floors", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("operating_range_floors")
 
 
 def _rows(controller: str, lateral: float, vertical: float, d2: list[float], speed: float = 80.0) -> list[dict]:

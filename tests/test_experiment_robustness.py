@@ -3,29 +3,21 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
-import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 import pytest
+from experiment_script import load_script
 
 from monorail_env.agents.evaluate import Scenario
 from monorail_env.analysis.sensitivity_ranges import PARAMETERS
 from monorail_env.config import load_vehicle
 
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "robustness.py"
-
 
 def _module():
-    spec = importlib.util.spec_from_file_location("robustness", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_script("robustness")
 
 
 def _leaves(obj: Any, prefix: str = "") -> dict[str, Any]:
