@@ -229,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"run": name, "timesteps": step // row.pop("agents"), **row})
     table = pd.DataFrame(rows)
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3 if teacher else 2, figsize=(14 if teacher else 10, 4))
+    fig, axes = plt.subplots(1, 4 if teacher else 2, figsize=(18 if teacher else 10, 4))
     for name, g in table.groupby("run", sort=False):
         (line,) = axes[0].plot(g["timesteps"], g["q_mean"], marker="o", label=f"{name}: critic")
         axes[0].plot(g["timesteps"], g["soft_return_mean"], marker="x", ls="--", color=line.get_color(),
@@ -237,8 +237,10 @@ def main(argv: list[str] | None = None) -> int:
         axes[1].plot(g["timesteps"], g["bias_mean"], marker="o", label=name)
         if teacher:
             axes[2].plot(g["timesteps"], g["prefer_own_over_teacher_mean"], marker="o", label=name)
+            axes[3].plot(g["timesteps"], g["own_minus_teacher_rms"], marker="o", label=name)
     titles = ["critic value and realised soft return", "critic - realised (overestimation > 0)",
-              "critic: Q(own mean action) - Q(teacher's action)"]
+              "critic: Q(own mean action) - Q(teacher's action)",
+              "own mean action - teacher's (RMS, [-1, 1] scale)"]
     for ax, title in zip(axes, titles, strict=False):
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("train steps")
