@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +40,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from monorail_env.agents.train import EVAL_SEED_OFFSET, load_policy, make_envs
+from monorail_env.agents.train import EVAL_SEED_OFFSET, _algorithm, load_policy, make_envs, saved_checkpoints
 from monorail_env.plotting import pyplot
 from monorail_env.resume import staged_outputs
 
@@ -72,16 +71,10 @@ def usable_steps(steps: int, terminated: bool, gamma: float) -> int:
     return steps if terminated else max(0, steps - int(np.ceil(TAIL_HORIZONS / (1.0 - gamma))))
 
 
-def checkpoints(run: Path) -> list[tuple[int, Path, Path]]:
-    """(SB3 step, model, VecNormalize) of every saved checkpoint of ``run``, in step order."""
-    found = []
-    for model in (run / "checkpoints").glob("*_steps.zip"):
-        match = re.fullmatch(r"(.+)_(\d+)_steps\.zip", model.name)
-        if match is None or "replay_buffer" in model.name:
-            continue
-        norm = model.with_name(f"{match.group(1)}_vecnormalize_{match.group(2)}_steps.pkl")
-        if norm.is_file():
-            found.append((int(match.group(2)), model, norm))
+def checkpoints(run: Path, info: dict[str, Any]) -> list[tuple[int, Path, Path]]:
+    """(SB3 step, model, VecNormalize) of every saved checkpoint of ``run`` (``info`` its
+    train_info.json) that has its statistics, in step order."""
+    found = [c for c in saved_checkpoints(run / "checkpoints", f"{info['algo']}_{info['env_id']}") if c[2].is_file()]
     if not found:
         raise FileNotFoundError(f"{run}: no checkpoints/<algo>_<env>_<n>_steps.zip with its vecnormalize")
     return sorted(found)
@@ -96,15 +89,17 @@ def entropy_coefficient(model: Any) -> float:
     return float(model.ent_coef_tensor.item())
 
 
-def check_run(run: Path) -> None:
-    """A clear error, naming the folder, if ``run`` is not a finished ``monorail train`` SAC/TQC run."""
+def read_run(run: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``run``'s train_info.json and env_kwargs.json, or a clear error naming the folder if it is not
+    a finished ``monorail train`` SAC/TQC run with checkpoints."""
     for name in ("train_info.json", "env_kwargs.json"):
         if not (run / name).is_file():
             raise FileNotFoundError(f"--run {run}: no {name} (a finished `monorail train --algo sac|tqc` run folder)")
-    algo = json.loads((run / "train_info.json").read_text()).get("algo")
-    if algo not in ("sac", "tqc"):
-        raise ValueError(f"--run {run}: algo {algo!r}; this reads SAC's or TQC's critic only")
-    checkpoints(run)
+    info = json.loads((run / "train_info.json").read_text())
+    if info.get("algo") not in ("sac", "tqc"):
+        raise ValueError(f"--run {run}: algo {info.get('algo')!r}; this reads SAC's or TQC's critic only")
+    checkpoints(run, info)
+    return info, json.loads((run / "env_kwargs.json").read_text())
 
 
 def _critic_value(model: Any, obs: Any, actions: Any) -> Any:
@@ -117,16 +112,13 @@ def _critic_value(model: Any, obs: Any, actions: Any) -> Any:
     return values.mean(dim=(1, 2))  # TQC: (n, critics, quantiles)
 
 
-def measure(run: Path, step: int, model_path: Path, norm_path: Path, episodes: int,
-            teacher: tuple[Any, Any] | None) -> dict[str, Any]:
-    """One checkpoint's critic bias on ``episodes`` validation episodes of its run."""
+def measure(info: dict[str, Any], record: dict[str, Any], step: int, model_path: Path, norm_path: Path,
+            episodes: int, teacher: tuple[Any, Any] | None) -> dict[str, Any]:
+    """One checkpoint's critic bias on ``episodes`` validation episodes of its run (``info`` and
+    ``record``: the run's train_info.json and env_kwargs.json, ``read_run``)."""
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from monorail_env.agents.train import _algorithm
-
-    info = json.loads((run / "train_info.json").read_text())
-    record = json.loads((run / "env_kwargs.json").read_text())
     gamma = float(info["hyperparams"].get("gamma", 0.99))
     model = _algorithm(info["algo"]).load(model_path, device="cpu")
     venv = make_envs(record["env_id"], 1, int(info["seed"]) + EVAL_SEED_OFFSET, record["env_kwargs"],
@@ -206,26 +198,22 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--teacher = {args.teacher!r}: has no vecnormalize.pkl")
         teacher = (model, norm)
     jobs = []
-    for spec in args.run:
+    for spec in args.run:  # every run read and checked before the first is measured
         if "=" not in spec:
             parser.error(f"--run = {spec!r}: expected NAME=run_folder")
         name, folder = spec.rsplit("=", 1)
-        run = Path(folder)
         try:
-            check_run(run)  # every run before the first is measured
+            info, record = read_run(Path(folder))
         except (FileNotFoundError, ValueError) as error:
             parser.error(str(error))
-    for spec in args.run:
-        name, folder = spec.rsplit("=", 1)
-        run = Path(folder)
-        for step, model_path, norm_path in checkpoints(run):
-            jobs.append((name, run, step, model_path, norm_path))
+        for step, model_path, norm_path in checkpoints(Path(folder), info):
+            jobs.append((name, info, record, step, model_path, norm_path))
     import torch
 
     torch.set_num_threads(1)  # a policy step costs 41 ms on torch's default threads here, 0.6 ms on one
     rows = []
-    for name, run, step, model_path, norm_path in tqdm(jobs, desc="checkpoints", disable=args.no_progress):
-        row = measure(run, step, model_path, norm_path, args.episodes, teacher)
+    for name, info, record, step, model_path, norm_path in tqdm(jobs, desc="checkpoints", disable=args.no_progress):
+        row = measure(info, record, step, model_path, norm_path, args.episodes, teacher)
         rows.append({"run": name, "timesteps": step // row.pop("agents"), **row})
     table = pd.DataFrame(rows)
     plt = pyplot()

@@ -59,10 +59,11 @@ def test_checkpoints_pairs_each_model_with_its_statistics_in_step_order(tmp_path
     for n in (50, 200):  # 100 has no statistics: not a checkpoint that can be read
         (ck / f"sac_MonorailLine-v1_vecnormalize_{n}_steps.pkl").touch()
     (ck / "sac_MonorailLine-v1_replay_buffer_200_steps.zip").touch()
-    assert [(step, model.name) for step, model, _ in m.checkpoints(tmp_path / "run")] == [
+    info = {"algo": "sac", "env_id": "MonorailLine-v1"}
+    assert [(step, model.name) for step, model, _ in m.checkpoints(tmp_path / "run", info)] == [
         (50, "sac_MonorailLine-v1_50_steps.zip"), (200, "sac_MonorailLine-v1_200_steps.zip")]
     with pytest.raises(FileNotFoundError, match="no checkpoints"):
-        m.checkpoints(tmp_path / "empty")
+        m.checkpoints(tmp_path / "empty", info)
 
 
 def test_the_critic_value_is_sacs_smaller_twin_and_tqcs_mean_quantile():
@@ -103,17 +104,17 @@ def test_real_critics_give_one_value_per_sample_and_alpha_is_read_learned_or_fix
     torch.testing.assert_close(value, expected)
 
 
-def test_check_run_names_the_folder_and_what_it_lacks(tmp_path):
+def test_read_run_names_the_folder_and_what_it_lacks(tmp_path):
     m = _module()
     with pytest.raises(FileNotFoundError, match="no train_info.json"):
-        m.check_run(tmp_path)
+        m.read_run(tmp_path)
     (tmp_path / "train_info.json").write_text('{"algo": "ppo"}')
     (tmp_path / "env_kwargs.json").write_text("{}")
     with pytest.raises(ValueError, match="algo 'ppo'"):
-        m.check_run(tmp_path)
-    (tmp_path / "train_info.json").write_text('{"algo": "sac"}')
+        m.read_run(tmp_path)
+    (tmp_path / "train_info.json").write_text('{"algo": "sac", "env_id": "MonorailLine-v1"}')
     with pytest.raises(FileNotFoundError, match="no checkpoints"):
-        m.check_run(tmp_path)
+        m.read_run(tmp_path)
 
 
 def test_a_run_without_a_name_is_refused_by_name(tmp_path, capsys):

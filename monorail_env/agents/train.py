@@ -325,14 +325,22 @@ def tensorboard_log(folder: Path) -> str | None:
     return str(folder)
 
 
-def latest_checkpoint(folder: Path, prefix: str) -> tuple[Path, int] | None:
-    """The newest ``<prefix>_<steps>_steps.zip`` of CheckpointCallback in ``folder``, with its steps."""
-    best = None
+def saved_checkpoints(folder: Path, prefix: str) -> list[tuple[int, Path, Path]]:
+    """CheckpointCallback's ``<prefix>_<steps>_steps.zip`` in ``folder``, each with the path its
+    VecNormalize would have (``<prefix>_vecnormalize_<steps>_steps.pkl``, which may be absent), as
+    (SB3 steps, model, statistics) in step order."""
+    found = []
     for path in folder.glob(f"{prefix}_*_steps.zip"):
         m = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.zip", path.name)
-        if m and (best is None or int(m[1]) > best[1]):
-            best = (path, int(m[1]))
-    return best
+        if m:
+            found.append((int(m[1]), path, path.with_name(f"{prefix}_vecnormalize_{m[1]}_steps.pkl")))
+    return sorted(found)
+
+
+def latest_checkpoint(folder: Path, prefix: str) -> tuple[Path, int] | None:
+    """The newest ``<prefix>_<steps>_steps.zip`` of CheckpointCallback in ``folder``, with its steps."""
+    found = saved_checkpoints(folder, prefix)
+    return (found[-1][1], found[-1][0]) if found else None
 
 
 #: Files of a run folder that a policy needs (``load_policy``), besides its model and statistics.
@@ -365,13 +373,9 @@ def select_checkpoint(run: str | os.PathLike[str], out: str | os.PathLike[str],
     default_cars = 1 if info["env_id"].startswith("MonorailSingleCar") else 4
     n_cars = int(record.get("env_kwargs", {}).get("n_cars", default_cars)) if record.get("per_car") else 1
     saved = {final: (run / "model.zip", run / "vecnormalize.pkl")}
-    for path in (run / "checkpoints").glob(f"{prefix}_*_steps.zip"):
-        m = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.zip", path.name)
-        if m is None:
-            continue
-        steps = int(m[1]) // n_cars
-        if steps in per_step.index:
-            saved[steps] = (path, path.with_name(f"{prefix}_vecnormalize_{m[1]}_steps.pkl"))
+    for sb3_steps, path, norm in saved_checkpoints(run / "checkpoints", prefix):
+        if sb3_steps // n_cars in per_step.index:
+            saved[sb3_steps // n_cars] = (path, norm)
     if max_d2 is not None:
         saved = {k: v for k, v in saved.items() if d2_per_step[k] <= max_d2}
         if not saved:
