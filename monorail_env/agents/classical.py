@@ -73,6 +73,17 @@ CURVE_GAINS = ("curve_highpass_hz", "curve_highpass_order", "curve_lead_m", "cur
 SPEED_SCHEDULE_GAIN = "full_gain_speed_kmh"
 #: Gains keys a speed schedule leaves alone (the floor and the passive part are not skyhook gains).
 UNSCHEDULED_GAINS = ("c_min", "c_passive")
+#: Optional gains key (vertical group): relative roll damping near curves (N s/m; 0 or absent: none).
+#: Where the curve weight of ``CURVE_GAINS`` is on (``curve_lead_m`` ahead, ``curve_hold_s`` after;
+#: it needs no high-pass), each vertical damper adds ``-w c (v - v_pair) / 2`` to the law's force, v
+#: the damper's extension rate and ``v_pair`` its partner's on the other side of the same bogie: it
+#: damps the body's roll relative to the bogie and nothing else (bounce and pitch stay the law's).
+#: Why: on a tight curve the stabilizing tyres' peak load imbalance (D2) is the curving roll plus the
+#: roll the beam adds on top of it; the skyhook damps the body's absolute roll, which leaves the
+#: relative roll that loads the tyres free. Firming the dampers in cornering is what semi-active road
+#: cars do against roll; firming all of them costs comfort on both axes, firming the roll alone little
+#: (docs/control_operating_range.md, "Relative roll damping on curves").
+CURVE_ROLL_GAIN = "curve_relative_roll_Nspm"
 #: Every optional key above: how the law estimates and schedules, not a gain a tuner scales.
 SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN)
 #: Time constant of the blend between unfiltered and curve-filtered velocities (s).
@@ -242,9 +253,19 @@ class ClassicalPolicy:
                                     for key, n in (*body, ("damper", max(n_dampers, 1)))}
             corner, order = g.get("curve_highpass_hz", 0.0), g.get("curve_highpass_order", 2.0)
             self._curve_filters[group] = {key: VelocityHighPass(name, corner, order, env.dt, n) for key, n in body}
-            if corner > 0.0:
+            if corner > 0.0 or g.get(CURVE_ROLL_GAIN, 0.0) > 0.0:
                 curve_params.append((g.get("curve_lead_m", 0.0), g.get("curve_hold_s", 0.0)))
         self._curve = None
+        self._curve_weight = np.zeros(n_cars)
+        if CURVE_ROLL_GAIN in self._gains.get("lateral", {}):
+            raise ValueError(f"{self.law}.lateral.{CURVE_ROLL_GAIN}: a vertical-group gain (the vertical dampers "
+                             "damp the roll)")
+        roll_c = self._gains.get("vertical", {}).get(CURVE_ROLL_GAIN, 0.0)
+        if not roll_c >= 0.0:
+            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN} = {roll_c!r}: must be >= 0 (N s/m)")
+        if roll_c > 0.0 and np.any(~self._lateral & (self._roll_pair < 0)):
+            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN}: every controlled vertical damper needs its "
+                             "partner on the other side of the same bogie controlled too")
         if curve_params:
             if len(set(curve_params)) > 1:
                 raise ValueError(f"{self.law}: curve_lead_m and curve_hold_s must be the same in both groups "
@@ -262,10 +283,12 @@ class ClassicalPolicy:
         points: list[int] = []
         side_y: list[float] = []
         self._group: list[str] = []
+        parsed = []
         for name in names:
             damper = parse_damper_name(name)
             if damper is None:
                 raise ValueError(f"controlled damper {name!r}: not a lateral or vertical secondary damper")
+            parsed.append(damper)
             cars.append(damper.car)
             points.append(POINT_OF_BOGIE[damper.bogie])
             self._group.append(damper.kind)
@@ -273,6 +296,11 @@ class ClassicalPolicy:
             side_y.append(float(sim.damper_car_body_point_m[row, 1]))  # lateral offset of the damper
         self._car = np.array(cars)
         self._point = np.array(points)
+        # each vertical damper's partner on the other side of the same bogie (-1: none controlled)
+        where = {(d.car, d.bogie, d.kind, d.side): i for i, d in enumerate(parsed)}
+        other = {"l": "r", "r": "l"}
+        self._roll_pair = np.array([where.get((d.car, d.bogie, d.kind, other[d.side]), -1) if d.side else -1
+                                    for d in parsed])
         self._lateral = np.array([g == "lateral" for g in self._group])
         self._side_y = np.array(side_y)
         self._ctrl_rows = np.array([sim.damper_names.index(n) for n in names])
@@ -322,7 +350,7 @@ class ClassicalPolicy:
         vel = np.stack([ver["floor"](vel[:, :, 0]), lat["floor"](vel[:, :, 1])], axis=-1)
         roll_lat, roll_ver = lat["roll"](roll), ver["roll"](roll)
         if self._curve is not None:  # near curves, the curve high-pass on top, blended in per car
-            w = self._curve.step()
+            w = self._curve_weight = self._curve.step()
             c_lat, c_ver = self._curve_filters["lateral"], self._curve_filters["vertical"]
             near = np.stack([c_ver["floor"](vel[:, :, 0]), c_lat["floor"](vel[:, :, 1])], axis=-1)
             vel = vel + w[:, None, None] * (near - vel)
@@ -424,6 +452,10 @@ class ClassicalPolicy:
             signals = laws.Signals(v_body=vb, v_wheel=vb - vr, v_rel=vr, a_body=a_body[mask],
                                    modal_share=None if shares is None else shares[mask])
             out[mask] = law.force(signals, gains[group])
+        roll_c = gains.get("vertical", {}).get(CURVE_ROLL_GAIN, 0.0)
+        if roll_c > 0.0:  # the relative roll near curves, on the vertical dampers only
+            relative_roll = 0.5 * (v_rel - v_rel[self._roll_pair])
+            out = out - np.where(self._lateral, 0.0, self._curve_weight[self._car] * roll_c * relative_roll)
         return out
 
     def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None,

@@ -48,5 +48,11 @@ modal_skyhook:    # skyhook on the car body's modes: sway, yaw and roll (through
                   # "velocity" the skyhook fought: +16 % lateral on the R100 route, now -0.2 %)
   lateral: {c_sway: 7.8e+3, c_yaw: 6.4e+4, sway_point_below_floor_m: 1.1, c_min: 2.0e+3,
             full_gain_speed_kmh: 60.0, curve_highpass_hz: 0.5, curve_lead_m: 10.0, curve_hold_s: 6.0}
+                  # Near curves (0.14.0) the vertical dampers also damp the body's roll relative to
+                  # its bogie, 24 kN s/m (curve_relative_roll_Nspm): the R100 route's D2 maximum rose
+                  # with the law; the largest of 0-100 kN s/m that kept every curved scenario 0.1 point
+                  # inside the floor's margins on the development seeds 4100000-02
+                  # (docs/control_operating_range.md, "Relative roll damping on curves")
   vertical: {c_bounce: 4.4e+4, c_pitch: 2.7e+4, c_roll: 2.5e+5, c_min: 1.5e+3,
-             full_gain_speed_kmh: 60.0, curve_highpass_hz: 0.5, curve_lead_m: 10.0, curve_hold_s: 6.0}
+             full_gain_speed_kmh: 60.0, curve_highpass_hz: 0.5, curve_lead_m: 10.0, curve_hold_s: 6.0,
+             curve_relative_roll_Nspm: 2.4e+4}

@@ -1,0 +1,155 @@
+"""The law's relative roll damping near curves (``classical.CURVE_ROLL_GAIN``): closed-form checks of
+the force it adds (antisymmetric across each bogie, none for bounce, none on the lateral dampers,
+dissipative), that it is off on a straight beam, and its input errors."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import monorail_env  # noqa: F401
+from monorail_env.agents.classical import CURVE_ROLL_GAIN, REQUIRED_ENV_KWARGS, ClassicalPolicy, load_gains
+from monorail_env.names import parse_damper_name
+
+ROLL_NSPM = 3.6e4
+
+
+def _gains(roll_nspm: float | None) -> dict[str, dict[str, float]]:
+    gains = load_gains()["modal_skyhook"]
+    if roll_nspm is None:
+        gains["vertical"].pop(CURVE_ROLL_GAIN, None)
+    else:
+        gains["vertical"][CURVE_ROLL_GAIN] = roll_nspm
+    return gains
+
+
+@pytest.fixture(scope="module")
+def curve_env():
+    """The R100 route on a smooth beam, stepped passively until every car is inside the arc (the
+    curve weight is 1 there)."""
+    e = gym.make("monorail_env:MonorailCurve-v0", track_class=None, max_episode_steps=-1, **REQUIRED_ENV_KWARGS)
+    obs, _ = e.reset(seed=0)
+    sim = e.unwrapped.simulator
+    arc_from = sim.alignment.segment_start_m[2]
+    from monorail_env.physics.kernel import CO_S
+
+    zero = np.zeros(e.action_space.shape, np.float32)
+    x = sim.floor_point_offsets_m()[:, :, 0]
+    while np.min(sim.outputs["car_out"][:, CO_S] + x.min(axis=1)) < arc_from + 20.0:
+        obs, *_ = e.step(zero)
+    yield e, obs
+    e.close()
+
+
+def _forces_with_and_without(env, obs, v_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The law's desired force with the roll term and without it, for ``obs`` with the dampers'
+    extension rates set to ``v_rel``, after both policies have read the same observations for 10 s
+    (their curve weights settled), and the weight."""
+    u = env.unwrapped
+    obs = np.array(obs, dtype=float)
+    obs[u.observation_structure["damper_velocity"]] = v_rel
+    with_roll = ClassicalPolicy(env, "modal_skyhook", gains=_gains(ROLL_NSPM))
+    without = ClassicalPolicy(env, "modal_skyhook", gains=_gains(None))
+    for _ in range(int(10.0 / u.dt)):
+        f_roll, f_plain = with_roll.desired_force(obs), without.desired_force(obs)
+    return f_roll, f_plain, with_roll._curve_weight
+
+
+def _pairs(env) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indices of the left vertical dampers, their right partners, and the lateral dampers."""
+    names = env.unwrapped.action_names
+    parsed = [parse_damper_name(n) for n in names]
+    left = [i for i, d in enumerate(parsed) if d.kind == "vertical" and d.side == "l"]
+    right = [names.index(names[i][:-1] + "r") for i in left]
+    lateral = [i for i, d in enumerate(parsed) if d.kind == "lateral"]
+    return np.array(left), np.array(right), np.array(lateral)
+
+
+def test_pure_roll_gets_the_relative_damping_force_and_bounce_none(curve_env):
+    """Left dampers extending at +v and right ones compressing at -v (the body rolling on its bogie):
+    each vertical damper gets -w c v more (its share of -w c (v - v_pair) / 2); every damper of the
+    pair moving alike (bounce) gets nothing more; the lateral dampers never do."""
+    env, obs = curve_env
+    left, right, lateral = _pairs(env)
+    n = env.action_space.shape[0]
+    v = 0.02
+    roll = np.zeros(n)
+    roll[left], roll[right] = v, -v
+    f_roll, f_plain, w = _forces_with_and_without(env, obs, roll)
+    car = np.array([parse_damper_name(name).car for name in env.unwrapped.action_names])
+    assert np.all(w > 0.999)  # inside the arc
+    np.testing.assert_allclose((f_roll - f_plain)[left], -w[car[left]] * ROLL_NSPM * v, rtol=1e-9)
+    np.testing.assert_allclose((f_roll - f_plain)[right], +w[car[right]] * ROLL_NSPM * v, rtol=1e-9)
+    np.testing.assert_array_equal((f_roll - f_plain)[lateral], 0.0)
+
+    bounce = np.full(n, v)
+    f_roll, f_plain, _ = _forces_with_and_without(env, obs, bounce)
+    np.testing.assert_array_equal(f_roll, f_plain)
+
+
+def test_the_added_force_only_dissipates(curve_env):
+    """For any extension rates the added forces' power on the dampers, sum of F v, is
+    -w c sum over pairs of (v_l - v_r)^2 / 2 <= 0: the term can only take energy out."""
+    env, obs = curve_env
+    left, right, _ = _pairs(env)
+    v_rel = np.random.default_rng(7).normal(0.0, 0.03, env.action_space.shape[0])
+    f_roll, f_plain, w = _forces_with_and_without(env, obs, v_rel)
+    car = np.array([parse_damper_name(name).car for name in env.unwrapped.action_names])
+    power = float(np.sum((f_roll - f_plain) * v_rel))
+    expected = -float(np.sum(w[car[left]] * ROLL_NSPM * (v_rel[left] - v_rel[right]) ** 2 / 2.0))
+    assert power < 0.0
+    assert power == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_term_is_off_on_a_straight_beam():
+    """No curvature or cant anywhere: the curve weight stays 0 and the commands are bit for bit the
+    law's without the term."""
+    e = gym.make("monorail_env:MonorailTrain-v0", track_class="B", episode_duration=2.0, max_episode_steps=-1,
+                 **REQUIRED_ENV_KWARGS)
+    obs, _ = e.reset(seed=5)
+    with_roll = ClassicalPolicy(e, "modal_skyhook", gains=_gains(ROLL_NSPM))
+    without = ClassicalPolicy(e, "modal_skyhook", gains=_gains(None))
+    for _ in range(100):
+        a = with_roll.predict(obs)[0]
+        np.testing.assert_array_equal(a, without.predict(obs)[0])
+        obs, *_ = e.step(a)
+    e.close()
+
+
+def test_each_vertical_damper_is_paired_with_the_other_side_of_its_bogie(curve_env):
+    env, _ = curve_env
+    policy = ClassicalPolicy(env, "modal_skyhook", gains=_gains(ROLL_NSPM))
+    names = env.unwrapped.action_names
+    for i, name in enumerate(names):
+        d = parse_damper_name(name)
+        if d.kind == "lateral":
+            assert policy._roll_pair[i] == -1
+            continue
+        partner = parse_damper_name(names[policy._roll_pair[i]])
+        assert (partner.car, partner.bogie, partner.kind) == (d.car, d.bogie, d.kind) and partner.side != d.side
+
+
+@pytest.mark.parametrize(("group", "value", "match"), [
+    ("vertical", -1.0, r"vertical\.curve_relative_roll_Nspm = -1\.0: must be >= 0"),
+    ("vertical", float("nan"), r"vertical\.curve_relative_roll_Nspm = nan: must be >= 0"),
+    ("lateral", 1.0e4, r"lateral\.curve_relative_roll_Nspm: a vertical-group gain"),
+])
+def test_bad_roll_gains_are_named(curve_env, group, value, match):
+    env, _ = curve_env
+    gains = _gains(None)
+    gains[group][CURVE_ROLL_GAIN] = value
+    with pytest.raises(ValueError, match=match):
+        ClassicalPolicy(env, "modal_skyhook", gains=gains)
+
+
+def test_a_vertical_damper_without_its_partner_is_refused():
+    """Only the left vertical dampers controlled: the term has no partner velocity to use."""
+    e = gym.make("monorail_env:MonorailSingleCar-v0", track_class=None, episode_duration=1.0, max_episode_steps=-1,
+                 controlled_dampers=["car0_front_bogie_vertical_damper_l", "car0_rear_bogie_vertical_damper_l"],
+                 **REQUIRED_ENV_KWARGS)
+    e.reset(seed=0)
+    with pytest.raises(ValueError, match="partner on the other side of the same bogie"):
+        ClassicalPolicy(e, "modal_skyhook", gains=_gains(ROLL_NSPM))
+    ClassicalPolicy(e, "modal_skyhook", gains=_gains(None))  # without the term the same env is fine
+    e.close()
