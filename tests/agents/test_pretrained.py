@@ -42,3 +42,32 @@ def test_the_active_ppo_rides_better_than_passive_on_its_own_id():
     lateral = [np.mean([r["sperling_lateral"] for r in rows]) for rows in (passive, ppo)]
     assert np.isfinite(lateral).all()
     assert lateral[1] < 0.9 * lateral[0]  # held-out: -31 % over 20 s; 10 % here leaves room for a short beam
+
+
+#: Folders made from another by pinning a law setting after training: (folder, source, the
+#: vertical-group gains key added, its value). Nothing else may differ.
+DERIVED = [
+    ("ppo_per_car_composite_roll_MonorailLine-v1", "ppo_per_car_composite_MonorailLine-v1",
+     "curve_relative_roll_Nspm", 36000.0),
+    ("sac_per_car_composite_clone_bc_roll_MonorailLine-v1", "sac_per_car_composite_clone_bc_MonorailLine-v1",
+     "curve_relative_roll_Nspm", 36000.0),
+]
+
+
+@pytest.mark.parametrize(("folder", "source", "key", "value"), DERIVED, ids=lambda x: str(x)[:24])
+def test_a_derived_folder_is_its_source_with_one_law_setting_pinned(folder, source, key, value):
+    """The same network, observation statistics and records; the env record differs by the one key
+    in the law half's vertical gains (docs/control_operating_range.md, "Relative roll damping on
+    curves"): a mis-copied or retrained file fails here."""
+    import json
+
+    new, old = Path(PRETRAINED_DIR) / folder, Path(PRETRAINED_DIR) / source
+    assert sorted(p.name for p in new.iterdir()) == sorted(p.name for p in old.iterdir())
+    for path in old.iterdir():
+        if path.name != "env_kwargs.json":
+            assert (new / path.name).read_bytes() == path.read_bytes(), path.name
+    record_new, record_old = (json.loads((f / "env_kwargs.json").read_text()) for f in (new, old))
+    vertical = record_new["per_car"]["residual"]["gains"]["vertical"]
+    assert vertical.pop(key) == value
+    assert key not in record_old["per_car"]["residual"]["gains"]["vertical"]
+    assert record_new == record_old
