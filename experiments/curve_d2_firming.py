@@ -3,7 +3,7 @@ ones, the lateral ones) or softened, and the body's roll relative to its bogie d
 over the whole route, against passive on the same beams.
 
     python experiments/curve_d2_firming.py --seed-base 4100000 --seeds 3 \
-        --out docs/control_operating_range/curve_d2_firming          # 90 episodes, 1.5 min on 2 cores
+        --out docs/control_operating_range/curve_d2_firming          # 84 episodes, 1.5 min on 2 cores
 
 The study behind the law's relative roll damping near curves (``classical.CURVE_ROLL_GAIN``,
 docs/control_operating_range.md, "Relative roll damping on curves"). Two kinds of setting:
@@ -31,8 +31,9 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 import monorail_env  # noqa: F401
+from monorail_env.agents.classical import vertical_partners
 from monorail_env.agents.evaluate import own_duration_s
-from monorail_env.agents.floors import paired_change
+from monorail_env.agents.floors import paired_with_passive
 from monorail_env.envs.settings import without_passive_twin
 from monorail_env.names import parse_damper_name
 from monorail_env.resume import staged_outputs
@@ -73,10 +74,7 @@ def _episode(job: tuple[str, str, float, str, int]) -> dict:
         obs, _ = env.reset(seed=seed)
         u = env.unwrapped
         names = list(u.action_names)
-        parsed = [parse_damper_name(n) for n in names]
-        where = {(d.car, d.bogie, d.side): i for i, d in enumerate(parsed) if d.kind == "vertical"}
-        pair = np.array([where.get((d.car, d.bogie, {"l": "r", "r": "l"}[d.side]), -1) if d.side else -1
-                         for d in parsed])
+        pair = vertical_partners(names)
         scale = np.asarray(u.force_scale_N, dtype=float)
         velocity = u.observation_structure["damper_velocity"]
         while True:
@@ -93,9 +91,8 @@ def _episode(job: tuple[str, str, float, str, int]) -> dict:
 
 
 def table(df: pd.DataFrame) -> pd.DataFrame:
-    passive = df[df["controller"] == "passive"].set_index(["load_case", "seed"])[["lateral", "vertical", "d2"]]
-    others = df[df["controller"] != "passive"].join(passive.add_suffix("_passive"), on=["load_case", "seed"])
-    return paired_change(others, ["load_case"], sort=False)
+    """Per load and setting: ``paired_change`` against passive on the same seeds."""
+    return paired_with_passive(df, ["load_case"], sort=False)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import math
 import shutil
 import sys
 import tempfile
@@ -34,7 +35,7 @@ from tqdm.auto import tqdm
 
 from monorail_env.agents.classical import CURVE_ROLL_GAIN, load_gains
 from monorail_env.agents.evaluate import Scenario, own_duration_s, run_episode
-from monorail_env.agents.floors import paired_change
+from monorail_env.agents.floors import paired_with_passive
 from monorail_env.agents.train import OutOfTrainingConditionsWarning, policy_folder
 from monorail_env.resume import staged_outputs
 
@@ -81,14 +82,20 @@ def _episode(job: tuple[str, str, float, Scenario, int]) -> dict:
             "d2": cars["d2_max"].max()}
 
 
-def run(controllers: list[str], values: list[float], seeds: list[int], workers: int, workdir: Path,
-        progress: bool = True) -> pd.DataFrame:
-    """Every episode: passive once per scenario and seed, each controller at each value."""
-    jobs = [("passive", "passive", 0.0, sc, seed) for sc in SCENARIOS for seed in seeds]
+def jobs_of(controllers: list[str], values: list[float], seeds: list[int], workdir: Path) -> list[tuple]:
+    """Every episode's job: passive once per scenario and seed, each controller at each value (a
+    policy's copies made in ``workdir`` now, so that a policy without a pinned law is refused before
+    any episode runs)."""
+    jobs: list[tuple] = [("passive", "passive", 0.0, sc, seed) for sc in SCENARIOS for seed in seeds]
     for controller in controllers:
         for value in values:
             name = controller if controller.startswith(LAW) else _policy_copy(controller, value, workdir)
             jobs += [(name, controller, value, sc, seed) for sc in SCENARIOS for seed in seeds]
+    return jobs
+
+
+def run(jobs: list[tuple], workers: int, progress: bool = True) -> pd.DataFrame:
+    """The episodes of ``jobs`` on ``workers`` processes."""
     with ProcessPoolExecutor(max_workers=workers) as pool:
         rows = list(tqdm(pool.map(_episode, jobs), total=len(jobs), desc="episodes", disable=not progress))
     return pd.DataFrame(rows)
@@ -96,10 +103,9 @@ def run(controllers: list[str], values: list[float], seeds: list[int], workers: 
 
 def table(df: pd.DataFrame) -> pd.DataFrame:
     """Per scenario, controller and value: ``paired_change`` against passive on the same seeds."""
-    passive = df[df["controller"] == "passive"].set_index([*KEYS, "seed"])[["lateral", "vertical", "d2"]]
-    others = df[df["controller"] != "passive"].join(passive.add_suffix("_passive"), on=[*KEYS, "seed"])
-    others = others.assign(controller=others["controller"] + " @ " + others["value_Nspm"].map("{:g}".format))
-    return paired_change(others, KEYS, sort=False)
+    value = " @ " + df["value_Nspm"].map("{:g}".format)
+    labelled = df.assign(controller=df["controller"].where(df["controller"] == "passive", df["controller"] + value))
+    return paired_with_passive(labelled.drop(columns="value_Nspm"), KEYS, sort=False)
 
 
 def report(out: pd.DataFrame, command: str) -> str:
@@ -128,8 +134,8 @@ def main(argv: list[str] | None = None) -> int:
         values = [float(v) for v in args.values.split(",")]
     except ValueError:
         parser.error(f"--values = {args.values!r}: comma-separated numbers (N s/m)")
-    if not values or any(not v >= 0.0 for v in values):
-        parser.error(f"--values = {args.values!r}: every value must be >= 0 (N s/m)")
+    if not values or any(not (math.isfinite(v) and v >= 0.0) for v in values) or len(set(values)) < len(values):
+        parser.error(f"--values = {args.values!r}: every value must be a finite number >= 0 (N s/m), each once")
     if args.seeds < 1 or args.workers < 1:
         parser.error(f"--seeds = {args.seeds}, --workers = {args.workers}: each must be at least 1")
     controllers = [c for c in args.controllers.split(",") if c]
@@ -139,9 +145,10 @@ def main(argv: list[str] | None = None) -> int:
     seeds = list(range(args.seed_base, args.seed_base + args.seeds))
     with tempfile.TemporaryDirectory(prefix="curve_roll_scan.") as workdir:
         try:
-            df = run(controllers, values, seeds, args.workers, Path(workdir), not args.no_progress)
-        except ValueError as err:
+            jobs = jobs_of(controllers, values, seeds, Path(workdir))
+        except (ValueError, OSError) as err:  # a policy without a pinned law, or no such folder
             parser.error(str(err))
+        df = run(jobs, args.workers, not args.no_progress)
     command = "python experiments/curve_roll_scan.py " + " ".join(sys.argv[1:] if argv is None else argv)
     out = table(df)
     with staged_outputs(args.out) as stage:

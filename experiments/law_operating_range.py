@@ -27,15 +27,16 @@ from pathlib import Path
 import pandas as pd
 from tqdm.auto import tqdm
 
-from monorail_env.agents.classical import load_gains
+from monorail_env.agents.classical import CURVE_ROLL_GAIN, load_gains
 from monorail_env.agents.evaluate import Scenario, run_episode
 
 #: Gain replacements per variant, per damper group ("shipped": the gains file as it is).
 VARIANTS: dict[str, dict[str, dict[str, float | None]]] = {
     "shipped": {},
-    # the gains shipped until 0.5.7 (no speed schedule, no curve filter); None removes a key
+    # the gains shipped until 0.5.7 (no speed schedule, no curve filter, no relative roll term); None
+    # removes a key
     "gains_0.5.7": {g: {"full_gain_speed_kmh": None, "curve_highpass_hz": None, "curve_lead_m": None,
-                        "curve_hold_s": None} for g in ("lateral", "vertical")},
+                        "curve_hold_s": None, CURVE_ROLL_GAIN: None} for g in ("lateral", "vertical")},
     "mr_off": {},  # not a variant of the law: the MR dampers at zero current
     "unfiltered": {"lateral": {"velocity_highpass_hz": 0.0}, "vertical": {"velocity_highpass_hz": 0.0}},
     "hp2_0.2": {"lateral": {"velocity_highpass_hz": 0.2, "velocity_highpass_order": 2},

@@ -56,7 +56,9 @@ def test_the_table_pairs_each_value_with_passive_on_the_same_seed():
 
 
 @pytest.mark.parametrize(("argv", "match"), [
-    (["--values", "1,-2"], "every value must be >= 0"),
+    (["--values", "1,-2"], "every value must be a finite number >= 0"),
+    (["--values", "1,inf"], "every value must be a finite number >= 0"),
+    (["--values", "0,24000,0"], "each once"),
     (["--values", "a"], "comma-separated numbers"),
     (["--controllers", "skyhook"], "neither modal_skyhook@offset"),
     (["--seeds", "0"], "each must be at least 1"),

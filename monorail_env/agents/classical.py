@@ -15,7 +15,9 @@ the normalised force command ``F / force_scale_N`` (``action_mode="force"``).
 
 from __future__ import annotations
 
+import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,7 +26,7 @@ import numpy as np
 import yaml
 from scipy.signal import butter, sosfilt, sosfilt_zi
 
-from ..names import parse_damper_name
+from ..names import damper_name, parse_damper_name
 from ..resources import packaged_gains_file
 from . import laws
 
@@ -77,21 +79,39 @@ UNSCHEDULED_GAINS = ("c_min", "c_passive")
 #: Where the curve weight of ``CURVE_GAINS`` is on (``curve_lead_m`` ahead, ``curve_hold_s`` after;
 #: it needs no high-pass), each vertical damper adds ``-w c (v - v_pair) / 2`` to the law's force, v
 #: the damper's extension rate and ``v_pair`` its partner's on the other side of the same bogie: it
-#: damps the body's roll relative to the bogie and nothing else (bounce and pitch stay the law's).
-#: Why: on a tight curve the stabilizing tyres' peak load imbalance (D2) is the curving roll plus the
-#: roll the beam adds on top of it; the skyhook damps the body's absolute roll, which leaves the
-#: relative roll that loads the tyres free. Firming the dampers in cornering is what semi-active road
-#: cars do against roll; firming all of them costs comfort on both axes, firming the roll alone little
+#: asks for damping of the body's roll relative to the bogie and nothing else (bounce and pitch stay
+#: the law's). The term is added after the law's semi-active clip: over each pair it only takes
+#: energy out, but where one damper's sum would push, the MR damper gives its off-state force, as for
+#: any command it cannot realise. Not speed-scheduled (``SPEED_SCHEDULE_GAIN`` scales ``c_*`` keys
+#: only) and not tuned by ``monorail tune`` (the curve scan's rule chose it). Why: on a tight curve
+#: the stabilizing tyres' peak load imbalance (D2) is the curving roll plus the roll the beam adds on
+#: top of it; the skyhook damps the body's absolute roll, which leaves the relative roll that loads
+#: the tyres free. Firming the dampers in cornering is what semi-active road cars do against roll;
+#: firming all of them costs comfort on both axes, firming the roll alone little
 #: (docs/control_operating_range.md, "Relative roll damping on curves").
 CURVE_ROLL_GAIN = "curve_relative_roll_Nspm"
-#: Every optional key above: how the law estimates and schedules, not a gain a tuner scales.
-SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN)
+#: Every optional key above: how the law estimates, schedules and handles curves, which ``monorail
+#: tune`` leaves as they are.
+SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN, CURVE_ROLL_GAIN)
 #: Time constant of the blend between unfiltered and curve-filtered velocities (s).
 CURVE_BLEND_TAU_S = 0.5
 #: Curvature (1/m) and cant (rad) below which the route map counts the beam as straight.
 STRAIGHT_TOLERANCE = 1e-9
 #: The gains each law reads, per damper group (the registry's, laws.REGISTRY).
 REQUIRED_GAINS: dict[str, dict[str, tuple[str, ...]]] = {name: dict(law.gains) for name, law in laws.REGISTRY.items()}
+
+
+def vertical_partners(action_names: Sequence[str]) -> np.ndarray:
+    """For each controlled damper, the index of the vertical damper on the other side of the same
+    bogie (-1: a lateral damper, or a partner that is not controlled)."""
+    index = {name: i for i, name in enumerate(action_names)}
+    out = np.full(len(action_names), -1)
+    for i, name in enumerate(action_names):
+        d = parse_damper_name(name)
+        if d is not None and d.kind == "vertical" and d.side in ("l", "r"):
+            other = damper_name(d.car, d.bogie, "vertical", "r" if d.side == "l" else "l")
+            out[i] = index.get(other, -1)
+    return out
 
 
 def body_point_velocity(data: Any, body: int, dof: int, offsets: np.ndarray) -> np.ndarray:
@@ -261,11 +281,14 @@ class ClassicalPolicy:
             raise ValueError(f"{self.law}.lateral.{CURVE_ROLL_GAIN}: a vertical-group gain (the vertical dampers "
                              "damp the roll)")
         roll_c = self._gains.get("vertical", {}).get(CURVE_ROLL_GAIN, 0.0)
-        if not roll_c >= 0.0:
-            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN} = {roll_c!r}: must be >= 0 (N s/m)")
-        if roll_c > 0.0 and np.any(~self._lateral & (self._roll_pair < 0)):
-            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN}: every controlled vertical damper needs its "
-                             "partner on the other side of the same bogie controlled too")
+        if not (math.isfinite(roll_c) and roll_c >= 0.0):
+            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN} = {roll_c!r}: must be a finite number >= 0 "
+                             "(N s/m)")
+        alone = [n for n, lateral, pair in zip(env.action_names, self._lateral, self._roll_pair, strict=True)
+                 if not lateral and pair < 0]
+        if roll_c > 0.0 and alone:
+            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN}: controlled vertical damper {alone[0]!r} needs "
+                             "its partner on the other side of the same bogie controlled too")
         if curve_params:
             if len(set(curve_params)) > 1:
                 raise ValueError(f"{self.law}: curve_lead_m and curve_hold_s must be the same in both groups "
@@ -283,12 +306,10 @@ class ClassicalPolicy:
         points: list[int] = []
         side_y: list[float] = []
         self._group: list[str] = []
-        parsed = []
         for name in names:
             damper = parse_damper_name(name)
             if damper is None:
                 raise ValueError(f"controlled damper {name!r}: not a lateral or vertical secondary damper")
-            parsed.append(damper)
             cars.append(damper.car)
             points.append(POINT_OF_BOGIE[damper.bogie])
             self._group.append(damper.kind)
@@ -296,11 +317,7 @@ class ClassicalPolicy:
             side_y.append(float(sim.damper_car_body_point_m[row, 1]))  # lateral offset of the damper
         self._car = np.array(cars)
         self._point = np.array(points)
-        # each vertical damper's partner on the other side of the same bogie (-1: none controlled)
-        where = {(d.car, d.bogie, d.kind, d.side): i for i, d in enumerate(parsed)}
-        other = {"l": "r", "r": "l"}
-        self._roll_pair = np.array([where.get((d.car, d.bogie, d.kind, other[d.side]), -1) if d.side else -1
-                                    for d in parsed])
+        self._roll_pair = vertical_partners(names)
         self._lateral = np.array([g == "lateral" for g in self._group])
         self._side_y = np.array(side_y)
         self._ctrl_rows = np.array([sim.damper_names.index(n) for n in names])
@@ -316,8 +333,9 @@ class ClassicalPolicy:
         return self.gains
 
     def reset(self) -> None:
-        """Forget the roll-rate integral (call at the start of every episode)."""
+        """Forget the roll-rate integral and the curve weight (call at the start of every episode)."""
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)
+        self._curve_weight = np.zeros_like(self._roll_rate)
         curve = getattr(self, "_curve", None)
         if curve is not None:
             curve.reset()

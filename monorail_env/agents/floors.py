@@ -46,9 +46,19 @@ def evaluation_floors(df: pd.DataFrame) -> pd.DataFrame:
     episode = df.groupby([*keys, "controller", "seed"]).agg(
         lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
         d2=("d2_max", "max")).reset_index()
-    passive = episode[episode.controller == "passive"].drop(columns="controller")
-    paired = episode[episode.controller != "passive"].merge(passive, on=[*keys, "seed"], suffixes=("", "_passive"))
-    return paired_change(paired, keys)
+    return paired_with_passive(episode, keys)
 
 
-__all__ = ["EVALUATION_KEYS", "MAX_D2_RISE", "MAX_INDEX_RISE_PCT", "evaluation_floors", "paired_change"]
+def paired_with_passive(episodes: pd.DataFrame, keys: Sequence[str], sort: bool = True) -> pd.DataFrame:
+    """``paired_change`` from one row per episode (columns ``controller``, ``seed``, ``keys``,
+    ``lateral``, ``vertical``, ``d2``), passive's episodes among them: every other controller's
+    episode joined with passive's on the same scenario and seed."""
+    keys = list(keys)
+    passive = episodes[episodes.controller == "passive"].drop(columns="controller")[[*keys, "seed", "lateral",
+                                                                                      "vertical", "d2"]]
+    paired = episodes[episodes.controller != "passive"].merge(passive, on=[*keys, "seed"], suffixes=("", "_passive"))
+    return paired_change(paired, keys, sort=sort)
+
+
+__all__ = ["EVALUATION_KEYS", "MAX_D2_RISE", "MAX_INDEX_RISE_PCT", "evaluation_floors", "paired_change",
+           "paired_with_passive"]

@@ -88,18 +88,20 @@ def test_pure_roll_gets_the_relative_damping_force_and_bounce_none(curve_env):
     np.testing.assert_array_equal(f_roll, f_plain)
 
 
-def test_the_added_force_only_dissipates(curve_env):
-    """For any extension rates the added forces' power on the dampers, sum of F v, is
-    -w c sum over pairs of (v_l - v_r)^2 / 2 <= 0: the term can only take energy out."""
+def test_the_added_force_takes_energy_out_of_each_pair(curve_env):
+    """For any extension rates the added forces' power, sum of F v, is -w c (v_l - v_r)^2 / 2 <= 0 on
+    each pair: the term asks a bogie's two dampers together for no energy (one of them alone may be
+    asked to push, which a semi-active damper answers with its off-state force)."""
     env, obs = curve_env
     left, right, _ = _pairs(env)
     v_rel = np.random.default_rng(7).normal(0.0, 0.03, env.action_space.shape[0])
     f_roll, f_plain, w = _forces_with_and_without(env, obs, v_rel)
     car = np.array([parse_damper_name(name).car for name in env.unwrapped.action_names])
-    power = float(np.sum((f_roll - f_plain) * v_rel))
-    expected = -float(np.sum(w[car[left]] * ROLL_NSPM * (v_rel[left] - v_rel[right]) ** 2 / 2.0))
-    assert power < 0.0
-    assert power == pytest.approx(expected, rel=1e-9)
+    added = (f_roll - f_plain) * v_rel
+    pair_power = added[left] + added[right]
+    expected = -w[car[left]] * ROLL_NSPM * (v_rel[left] - v_rel[right]) ** 2 / 2.0
+    assert np.all(pair_power < 0.0)
+    np.testing.assert_allclose(pair_power, expected, rtol=1e-9)
 
 
 def test_the_term_is_off_on_a_straight_beam():
@@ -131,8 +133,9 @@ def test_each_vertical_damper_is_paired_with_the_other_side_of_its_bogie(curve_e
 
 
 @pytest.mark.parametrize(("group", "value", "match"), [
-    ("vertical", -1.0, r"vertical\.curve_relative_roll_Nspm = -1\.0: must be >= 0"),
-    ("vertical", float("nan"), r"vertical\.curve_relative_roll_Nspm = nan: must be >= 0"),
+    ("vertical", -1.0, r"vertical\.curve_relative_roll_Nspm = -1\.0: must be a finite number >= 0"),
+    ("vertical", float("nan"), r"vertical\.curve_relative_roll_Nspm = nan: must be a finite number >= 0"),
+    ("vertical", float("inf"), r"vertical\.curve_relative_roll_Nspm = inf: must be a finite number >= 0"),
     ("lateral", 1.0e4, r"lateral\.curve_relative_roll_Nspm: a vertical-group gain"),
 ])
 def test_bad_roll_gains_are_named(curve_env, group, value, match):
@@ -149,7 +152,7 @@ def test_a_vertical_damper_without_its_partner_is_refused():
                  controlled_dampers=["car0_front_bogie_vertical_damper_l", "car0_rear_bogie_vertical_damper_l"],
                  **REQUIRED_ENV_KWARGS)
     e.reset(seed=0)
-    with pytest.raises(ValueError, match="partner on the other side of the same bogie"):
+    with pytest.raises(ValueError, match="'car0_front_bogie_vertical_damper_l' needs its partner on the other side"):
         ClassicalPolicy(e, "modal_skyhook", gains=_gains(ROLL_NSPM))
     ClassicalPolicy(e, "modal_skyhook", gains=_gains(None))  # without the term the same env is fine
     e.close()
