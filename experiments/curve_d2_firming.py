@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 
 import gymnasium as gym
@@ -31,7 +32,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 import monorail_env  # noqa: F401
-from monorail_env.agents.classical import vertical_partners
+from monorail_env.agents.classical import relative_roll_velocity, vertical_partners
 from monorail_env.agents.evaluate import own_duration_s
 from monorail_env.agents.floors import paired_with_passive
 from monorail_env.envs.settings import without_passive_twin
@@ -52,16 +53,19 @@ def label(kind: str, value: float) -> str:
     return "passive" if kind == "passive" else f"{kind}@{value:g}"
 
 
-def _action(kind: str, group: str, value: float, names: list[str], pair: np.ndarray, scale: np.ndarray,
-            v_rel: np.ndarray) -> np.ndarray:
-    """The step's action of a setting (``v_rel``: the controlled dampers' extension rates, m/s)."""
+def command(kind: str, group: str, value: float, names: list[str], pair: np.ndarray,
+            scale: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """A setting's action as a function of the controlled dampers' extension rates (m/s): a constant
+    for the firming settings (built once), the relative roll force over the force scale otherwise."""
     if kind.startswith("firm_"):
         chosen = np.array([group == "all" or parse_damper_name(n).kind == group for n in names])
-        return np.where(chosen, value, 0.0).astype(np.float32)
+        constant = np.where(chosen, value, 0.0).astype(np.float32)
+        return lambda v_rel: constant
     if kind == "relative_roll":
-        relative = np.where(pair >= 0, 0.5 * (v_rel - v_rel[np.maximum(pair, 0)]), 0.0)
-        return np.clip(-value * relative / scale, -1.0, 1.0).astype(np.float32)
-    return np.zeros(len(names), np.float32)
+        return lambda v_rel: np.clip(-value * relative_roll_velocity(v_rel, pair) / scale, -1.0, 1.0).astype(
+            np.float32)
+    zero = np.zeros(len(names), np.float32)
+    return lambda v_rel: zero
 
 
 def _episode(job: tuple[str, str, float, str, int]) -> dict:
@@ -74,12 +78,10 @@ def _episode(job: tuple[str, str, float, str, int]) -> dict:
         obs, _ = env.reset(seed=seed)
         u = env.unwrapped
         names = list(u.action_names)
-        pair = vertical_partners(names)
-        scale = np.asarray(u.force_scale_N, dtype=float)
+        act = command(kind, group, value, names, vertical_partners(names), np.asarray(u.force_scale_N, dtype=float))
         velocity = u.observation_structure["damper_velocity"]
         while True:
-            action = _action(kind, group, value, names, pair, scale, np.asarray(obs[velocity], dtype=float))
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(act(np.asarray(obs[velocity], dtype=float)))
             if terminated or truncated:
                 break
     finally:

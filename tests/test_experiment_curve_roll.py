@@ -79,19 +79,19 @@ def test_firming_a_group_commands_only_that_group():
     firming = load_script("curve_d2_firming")
     v = np.array([0.1, 0.2, -0.3])
     scale = np.ones(3)
-    np.testing.assert_array_equal(firming._action("firm_vertical", "vertical", 0.5, NAMES, PAIR, scale, v),
+    np.testing.assert_array_equal(firming.command("firm_vertical", "vertical", 0.5, NAMES, PAIR, scale)(v),
                                   [0.0, 0.5, 0.5])
-    np.testing.assert_array_equal(firming._action("firm_lateral", "lateral", -1.0, NAMES, PAIR, scale, v),
+    np.testing.assert_array_equal(firming.command("firm_lateral", "lateral", -1.0, NAMES, PAIR, scale)(v),
                                   [-1.0, 0.0, 0.0])
-    np.testing.assert_array_equal(firming._action("firm_all", "all", 1.0, NAMES, PAIR, scale, v), [1.0, 1.0, 1.0])
-    np.testing.assert_array_equal(firming._action("passive", "", 0.0, NAMES, PAIR, scale, v), [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(firming.command("firm_all", "all", 1.0, NAMES, PAIR, scale)(v), [1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(firming.command("passive", "", 0.0, NAMES, PAIR, scale)(v), [0.0, 0.0, 0.0])
 
 
 def test_relative_roll_is_minus_c_times_half_the_velocity_difference_over_the_scale():
     firming = load_script("curve_d2_firming")
     v = np.array([0.1, 0.02, -0.01])
     scale = np.array([1.0e4, 6.6e3, 6.6e3])
-    a = firming._action("relative_roll", "vertical", 3.6e4, NAMES, PAIR, scale, v)
+    a = firming.command("relative_roll", "vertical", 3.6e4, NAMES, PAIR, scale)(v)
     half_difference = 0.5 * (0.02 - (-0.01))
     np.testing.assert_allclose(a, [0.0, -3.6e4 * half_difference / 6.6e3, 3.6e4 * half_difference / 6.6e3],
                                rtol=1e-6)

@@ -114,6 +114,14 @@ def vertical_partners(action_names: Sequence[str]) -> np.ndarray:
     return out
 
 
+def relative_roll_velocity(v_rel_mps: np.ndarray, partners: np.ndarray) -> np.ndarray:
+    """Per controlled damper, half its extension rate's difference from its partner's across the bogie,
+    ``(v - v_pair) / 2`` (m/s; ``partners`` from ``vertical_partners``): the body's roll relative to
+    the bogie as that damper sees it; 0 where it has no partner (a lateral damper)."""
+    v = np.asarray(v_rel_mps, dtype=float)
+    return np.where(partners >= 0, 0.5 * (v - v[np.maximum(partners, 0)]), 0.0)
+
+
 def body_point_velocity(data: Any, body: int, dof: int, offsets: np.ndarray) -> np.ndarray:
     """World-frame velocities (n, 3) of points fixed to a free-jointed body at body-frame ``offsets``
     (n, 3): the joint's linear velocity is in the world frame, its angular velocity in the body's."""
@@ -276,7 +284,6 @@ class ClassicalPolicy:
             if corner > 0.0 or g.get(CURVE_ROLL_GAIN, 0.0) > 0.0:
                 curve_params.append((g.get("curve_lead_m", 0.0), g.get("curve_hold_s", 0.0)))
         self._curve = None
-        self._curve_weight = np.zeros(n_cars)
         if CURVE_ROLL_GAIN in self._gains.get("lateral", {}):
             raise ValueError(f"{self.law}.lateral.{CURVE_ROLL_GAIN}: a vertical-group gain (the vertical dampers "
                              "damp the roll)")
@@ -471,9 +478,8 @@ class ClassicalPolicy:
                                    modal_share=None if shares is None else shares[mask])
             out[mask] = law.force(signals, gains[group])
         roll_c = gains.get("vertical", {}).get(CURVE_ROLL_GAIN, 0.0)
-        if roll_c > 0.0:  # the relative roll near curves, on the vertical dampers only
-            relative_roll = 0.5 * (v_rel - v_rel[self._roll_pair])
-            out = out - np.where(self._lateral, 0.0, self._curve_weight[self._car] * roll_c * relative_roll)
+        if roll_c > 0.0:  # the relative roll near curves, on the vertical dampers only (0 for the lateral)
+            out = out - self._curve_weight[self._car] * roll_c * relative_roll_velocity(v_rel, self._roll_pair)
         return out
 
     def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None,
