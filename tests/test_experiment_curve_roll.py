@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from experiment_script import load_script
 
-from monorail_env.agents.classical import CURVE_ROLL_GAIN
+from monorail_env.agents.classical import CURVE_ROLL_GAIN, CURVE_ROLL_SKYHOOK_SCALE
 from monorail_env.agents.train import policy_folder
 
 
@@ -29,6 +29,26 @@ def test_a_policy_copy_pins_the_value_and_leaves_the_source_alone(tmp_path):
     assert (policy_folder("ppo", folder) / "model.zip").read_bytes() == (source / "model.zip").read_bytes()
 
 
+def test_a_policy_copy_pins_the_scanned_key(tmp_path):
+    scan = load_script("curve_roll_scan")
+    name = scan._policy_copy("ppo:default", 0.25, tmp_path, key=CURVE_ROLL_SKYHOOK_SCALE)
+    pinned = json.loads((policy_folder("ppo", name.partition(":")[2]) / "env_kwargs.json").read_text())
+    vertical = pinned["per_car"]["residual"]["gains"]["vertical"]
+    assert vertical[CURVE_ROLL_SKYHOOK_SCALE] == 0.25
+    assert vertical[CURVE_ROLL_GAIN] == 36000.0  # the folder's own relative roll, untouched
+
+
+def test_the_line_runs_on_its_own_seeds(tmp_path):
+    scan = load_script("curve_roll_scan")
+    jobs = scan.jobs_of(["modal_skyhook@offset"], [1.0, 0.5], [7], tmp_path, CURVE_ROLL_SKYHOOK_SCALE, [7, 8, 9])
+    seeds = {(j[1], j[3], j[4].env_id, j[4].load_case): set() for j in jobs}
+    for j in jobs:
+        seeds[(j[1], j[3], j[4].env_id, j[4].load_case)].add(j[5])
+    for (_, _, env_id, _), s in seeds.items():
+        assert s == ({7, 8, 9} if env_id == "MonorailLine-v1" else {7})
+    assert {j[2] for j in jobs} == {CURVE_ROLL_SKYHOOK_SCALE}
+
+
 def test_a_policy_without_a_pinned_law_is_refused(tmp_path):
     scan = load_script("curve_roll_scan")
     plain = tmp_path / "plain"
@@ -41,10 +61,10 @@ def test_the_table_pairs_each_value_with_passive_on_the_same_seed():
     scan = load_script("curve_roll_scan")
     rows = []
     for seed, (lat_p, ver_p, d2_p) in zip((1, 2), ((2.0, 2.5, 0.40), (2.2, 2.7, 0.44)), strict=True):
-        rows.append({"controller": "passive", "value_Nspm": 0.0, "env_id": "E", "load_case": "AW0", "seed": seed,
-                     "lateral": lat_p, "vertical": ver_p, "d2": d2_p})
-        rows.append({"controller": "law", "value_Nspm": 5.0, "env_id": "E", "load_case": "AW0", "seed": seed,
-                     "lateral": lat_p * 1.004, "vertical": ver_p * 0.97, "d2": d2_p - 0.004 * seed})
+        rows.append({"controller": "passive", "key": CURVE_ROLL_GAIN, "value": 0.0, "env_id": "E", "load_case": "AW0",
+                     "seed": seed, "lateral": lat_p, "vertical": ver_p, "d2": d2_p})
+        rows.append({"controller": "law", "key": CURVE_ROLL_GAIN, "value": 5.0, "env_id": "E", "load_case": "AW0",
+                     "seed": seed, "lateral": lat_p * 1.004, "vertical": ver_p * 0.97, "d2": d2_p - 0.004 * seed})
     out = scan.table(pd.DataFrame(rows)).iloc[0]
     assert out["controller"] == "law @ 5"
     assert out["d_lateral_pct"] == pytest.approx(0.4)
@@ -56,8 +76,11 @@ def test_the_table_pairs_each_value_with_passive_on_the_same_seed():
 
 
 @pytest.mark.parametrize(("argv", "match"), [
-    (["--values", "1,-2"], "every value must be a finite number >= 0"),
-    (["--values", "1,inf"], "every value must be a finite number >= 0"),
+    (["--values", "1,-2"], "every value of curve_relative_roll_Nspm must be a finite number >= 0"),
+    (["--values", "1,inf"], "every value of curve_relative_roll_Nspm must be a finite number >= 0"),
+    (["--key", "curve_roll_skyhook_scale", "--values", "1,1.5"],
+     "every value of curve_roll_skyhook_scale must be a number from 0 to 1"),
+    (["--line-seeds", "0"], "each must be at least 1"),
     (["--values", "0,24000,0"], "each once"),
     (["--values", "a"], "comma-separated numbers"),
     (["--controllers", "skyhook"], "neither modal_skyhook@offset"),

@@ -90,9 +90,18 @@ UNSCHEDULED_GAINS = ("c_min", "c_passive")
 #: firming all of them costs comfort on both axes, firming the roll alone little
 #: (docs/control_operating_range.md, "Relative roll damping on curves").
 CURVE_ROLL_GAIN = "curve_relative_roll_Nspm"
+#: Optional gains key (vertical group, ``modal_skyhook`` only): near curves (the same curve weight w)
+#: the modal roll skyhook gain ``c_roll`` is multiplied by ``1 - w (1 - scale)`` (0 <= scale <= 1;
+#: absent or 1: unchanged). Why: the roll skyhook holds the body's absolute roll still by pushing
+#: against the bogie, and what it pushes the stabilizing tyres carry: on the reference line's arcs the
+#: law's vertical half raised the cars' D2 maximum where its lateral half did not (swept windows,
+#: docs/control_operating_range.md, "Where on the line the law raises D2"). Not speed-scheduled,
+#: not tuned by ``monorail tune``.
+CURVE_ROLL_SKYHOOK_SCALE = "curve_roll_skyhook_scale"
 #: Every optional key above: how the law estimates, schedules and handles curves, which ``monorail
 #: tune`` leaves as they are.
-SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN, CURVE_ROLL_GAIN)
+SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN, CURVE_ROLL_GAIN,
+                             CURVE_ROLL_SKYHOOK_SCALE)
 #: Time constant of the blend between unfiltered and curve-filtered velocities (s).
 CURVE_BLEND_TAU_S = 0.5
 #: Curvature (1/m) and cant (rad) below which the route map counts the beam as straight.
@@ -281,7 +290,7 @@ class ClassicalPolicy:
                                     for key, n in (*body, ("damper", max(n_dampers, 1)))}
             corner, order = g.get("curve_highpass_hz", 0.0), g.get("curve_highpass_order", 2.0)
             self._curve_filters[group] = {key: VelocityHighPass(name, corner, order, env.dt, n) for key, n in body}
-            if corner > 0.0 or g.get(CURVE_ROLL_GAIN, 0.0) > 0.0:
+            if corner > 0.0 or g.get(CURVE_ROLL_GAIN, 0.0) > 0.0 or g.get(CURVE_ROLL_SKYHOOK_SCALE, 1.0) != 1.0:
                 curve_params.append((g.get("curve_lead_m", 0.0), g.get("curve_hold_s", 0.0)))
         self._curve = None
         if CURVE_ROLL_GAIN in self._gains.get("lateral", {}):
@@ -291,6 +300,7 @@ class ClassicalPolicy:
         if not (math.isfinite(roll_c) and roll_c >= 0.0):
             raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN} = {roll_c!r}: must be a finite number >= 0 "
                              "(N s/m)")
+        self._check_roll_skyhook_scale()
         alone = [n for n, lateral, pair in zip(env.action_names, self._lateral, self._roll_pair, strict=True)
                  if not lateral and pair < 0]
         if roll_c > 0.0 and alone:
@@ -304,6 +314,20 @@ class ClassicalPolicy:
             if lead < 0.0 or hold < 0.0:
                 raise ValueError(f"{self.law}: curve_lead_m = {lead!r}, curve_hold_s = {hold!r}: must be >= 0")
             self._curve = CurveProximity(env, lead, hold)
+
+    def _check_roll_skyhook_scale(self) -> None:
+        if CURVE_ROLL_SKYHOOK_SCALE in self._gains.get("lateral", {}):
+            raise ValueError(f"{self.law}.lateral.{CURVE_ROLL_SKYHOOK_SCALE}: a vertical-group gain (c_roll is "
+                             "the vertical dampers')")
+        if CURVE_ROLL_SKYHOOK_SCALE not in self._gains.get("vertical", {}):
+            return
+        scale = self._gains["vertical"][CURVE_ROLL_SKYHOOK_SCALE]
+        if self.law != "modal_skyhook":
+            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_SKYHOOK_SCALE}: only modal_skyhook has a roll "
+                             "skyhook gain (c_roll) to scale")
+        if not (math.isfinite(scale) and 0.0 <= scale <= 1.0):
+            raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_SKYHOOK_SCALE} = {scale!r}: must be a number "
+                             "from 0 to 1")
 
     def _parse_dampers(self) -> None:
         env = self.env.unwrapped
@@ -466,8 +490,11 @@ class ClassicalPolicy:
         v_body, v_rel, a_body, floor_vel, roll_lat, roll_ver = self._signals(obs)
         out = np.empty_like(v_rel)
         gains = self._scheduled_gains()
-        shares = (self._modal_skyhook_shares(floor_vel, roll_lat, roll_ver, gains=gains)
-                  if self.law == "modal_skyhook" else None)
+        shares = None
+        if self.law == "modal_skyhook":
+            scale = gains["vertical"].get(CURVE_ROLL_SKYHOOK_SCALE, 1.0)
+            roll_sky = roll_ver if scale == 1.0 else roll_ver * (1.0 - self._curve_weight * (1.0 - scale))
+            shares = self._modal_skyhook_shares(floor_vel, roll_lat, roll_sky, gains=gains)
         law = laws.REGISTRY[self.law]
         for group in ("lateral", "vertical"):
             mask = self._lateral if group == "lateral" else ~self._lateral

@@ -1,6 +1,7 @@
 """The law's relative roll damping near curves (``classical.CURVE_ROLL_GAIN``): closed-form checks of
 the force it adds (antisymmetric across each bogie, none for bounce, none on the lateral dampers,
-dissipative), that it is off on a straight beam, and its input errors."""
+dissipative), that it is off on a straight beam, and its input errors; and the roll skyhook's scale
+near curves (``classical.CURVE_ROLL_SKYHOOK_SCALE``) against the law with ``c_roll`` scaled instead."""
 
 from __future__ import annotations
 
@@ -9,7 +10,13 @@ import numpy as np
 import pytest
 
 import monorail_env  # noqa: F401
-from monorail_env.agents.classical import CURVE_ROLL_GAIN, REQUIRED_ENV_KWARGS, ClassicalPolicy, load_gains
+from monorail_env.agents.classical import (
+    CURVE_ROLL_GAIN,
+    CURVE_ROLL_SKYHOOK_SCALE,
+    REQUIRED_ENV_KWARGS,
+    ClassicalPolicy,
+    load_gains,
+)
 from monorail_env.names import parse_damper_name
 
 ROLL_NSPM = 3.6e4
@@ -156,3 +163,67 @@ def test_a_vertical_damper_without_its_partner_is_refused():
         ClassicalPolicy(e, "modal_skyhook", gains=_gains(ROLL_NSPM))
     ClassicalPolicy(e, "modal_skyhook", gains=_gains(None))  # without the term the same env is fine
     e.close()
+
+
+def _plain_gains(**vertical: float) -> dict[str, dict[str, float]]:
+    """The shipped gains without the relative roll term (so that only the roll skyhook differs), with
+    ``vertical`` set."""
+    gains = _gains(None)
+    gains["vertical"].pop(CURVE_ROLL_SKYHOOK_SCALE, None)
+    gains["vertical"].update(vertical)
+    return gains
+
+
+def test_the_roll_skyhook_scale_is_c_roll_scaled_in_the_curve_and_nothing_off_it():
+    """Three laws read the same observations through the R100 route's entry: the scale 0.5, c_roll
+    halved, and the plain law. Before the curve weight rises the first is bit for bit the plain law;
+    where it is 1 on every car (to 1e-6), it gives the halved law's forces (and those differ from the plain
+    law's on the vertical dampers: the roll skyhook acts there); the lateral dampers never change."""
+    e = gym.make("monorail_env:MonorailCurve-v0", track_class="A", max_episode_steps=-1, **REQUIRED_ENV_KWARGS)
+    obs, _ = e.reset(seed=3)
+    c_roll = load_gains()["modal_skyhook"]["vertical"]["c_roll"]
+    scaled = ClassicalPolicy(e, "modal_skyhook", gains=_plain_gains(**{CURVE_ROLL_SKYHOOK_SCALE: 0.5}))
+    halved = ClassicalPolicy(e, "modal_skyhook", gains=_plain_gains(c_roll=0.5 * c_roll))
+    plain = ClassicalPolicy(e, "modal_skyhook", gains=_plain_gains())
+    _, _, lateral = _pairs(e)
+    vertical = np.setdiff1d(np.arange(e.action_space.shape[0]), lateral)
+    off_curve = in_curve = 0
+    largest_roll_share = 0.0
+    zero = np.zeros(e.action_space.shape, np.float32)
+    for _ in range(int(30.0 / e.unwrapped.dt)):
+        f_scaled, f_halved, f_plain = (p.desired_force(obs) for p in (scaled, halved, plain))
+        w = scaled._curve_weight
+        np.testing.assert_array_equal(f_scaled[lateral], f_plain[lateral])
+        if np.all(w == 0.0):
+            np.testing.assert_array_equal(f_scaled, f_plain)
+            off_curve += 1
+        elif np.all(w > 1.0 - 1e-6):  # (1 - w) / 2 of the roll share left: under 0.01 N
+            np.testing.assert_allclose(f_scaled, f_halved, rtol=0.0, atol=0.01)
+            largest_roll_share = max(largest_roll_share, float(np.max(np.abs(f_plain - f_halved)[vertical])))
+            in_curve += 1
+        obs, *_ = e.step(zero)
+    e.close()
+    assert off_curve > 50 and in_curve > 50
+    assert largest_roll_share > 10.0  # N: the comparison in the curve is not of zeros
+
+
+@pytest.mark.parametrize(("group", "value", "match"), [
+    ("vertical", -0.1, r"vertical\.curve_roll_skyhook_scale = -0\.1: must be a number from 0 to 1"),
+    ("vertical", 1.5, r"vertical\.curve_roll_skyhook_scale = 1\.5: must be a number from 0 to 1"),
+    ("vertical", float("nan"), r"vertical\.curve_roll_skyhook_scale = nan: must be a number from 0 to 1"),
+    ("lateral", 0.5, r"lateral\.curve_roll_skyhook_scale: a vertical-group gain"),
+])
+def test_bad_roll_skyhook_scales_are_named(curve_env, group, value, match):
+    env, _ = curve_env
+    gains = _plain_gains()
+    gains[group][CURVE_ROLL_SKYHOOK_SCALE] = value
+    with pytest.raises(ValueError, match=match):
+        ClassicalPolicy(env, "modal_skyhook", gains=gains)
+
+
+def test_the_roll_skyhook_scale_is_refused_by_a_law_without_c_roll(curve_env):
+    env, _ = curve_env
+    gains = load_gains()["skyhook"]
+    gains["vertical"][CURVE_ROLL_SKYHOOK_SCALE] = 0.5
+    with pytest.raises(ValueError, match=r"skyhook\.vertical\.curve_roll_skyhook_scale: only modal_skyhook"):
+        ClassicalPolicy(env, "skyhook", gains=gains)
