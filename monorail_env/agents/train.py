@@ -49,7 +49,7 @@ EVAL_SEED_OFFSET = 1_000_000
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm's constructor.
 NON_ALGO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "frame_stack", "env_wrapper", "per_car",
                  "callback", "vec_env_wrapper", "monitor_kwargs", "normalize_kwargs", "lagrangian", "init_from",
-                 "actor_init", "clone_from")
+                 "actor_init", "clone_from", "conservative_critic")
 
 
 def hyperparams_dir() -> Path:
@@ -458,6 +458,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     hp = load_hyperparams(algo, env_id, conf_file)
     clone = _clone_spec(algo, hp)
     teacher = _load_teacher(clone["run"], env_id) if clone is not None else None
+    conservative = _conservative_callbacks(algo, hp)  # checked before any env is made
     env_kwargs = {**hp.get("env_kwargs", {}), **(extra_env_kwargs or {})}
     n = int(n_envs or hp.get("n_envs", 1))
     total = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 1e5)))
@@ -541,6 +542,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
 
         callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode, teacher[0],
                                              clone.get("bc_alpha"), teacher[1]))
+    callbacks += conservative
     t0 = time.perf_counter()
     try:
         remaining = total * agents_per_episode - (model.num_timesteps if resume_from is not None else 0)
@@ -650,6 +652,17 @@ def _load_teacher(run: str, env_id: str) -> tuple[Any, Any]:
         raise ValueError(f"clone_from.run = {run!r}: its train_info.json names algo {algo!r}, not one of {list(ALGOS)}")
     model, norm, _ = load_policy(folder)
     return model, norm
+
+
+def _conservative_callbacks(algo: str, hp: dict[str, Any]) -> list[Any]:
+    """The conservative critic's callback (agents/conservative.py) of a ``conservative_critic`` entry,
+    checked; none without one."""
+    if hp.get("conservative_critic") is None:
+        return []
+    from .conservative import conservative_critic_callback, conservative_options
+
+    spec = conservative_options(hp["conservative_critic"], algo)
+    return [conservative_critic_callback(spec["alpha"], spec["actions"])]
 
 
 def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:

@@ -1,0 +1,68 @@
+"""The conservative critic (agents/conservative.py): its options' errors, that its term moves the
+critics' values towards the replayed actions and away from the others, and that the callback adds
+it to every critic step of a SAC run and gives the optimiser back."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from monorail_env.agents.conservative import conservative_critic_callback, conservative_gap, conservative_options
+
+
+@pytest.mark.parametrize(("spec", "algo", "match"), [
+    ({"alpha": 1.0, "actions": 10}, "tqc", r"conservative_critic with algo = 'tqc': for \['sac'\] only"),
+    ({"alpha": 1.0}, "sac", "expected a mapping with the keys alpha"),
+    ({"alpha": 0.0, "actions": 10}, "sac", r"conservative_critic.alpha = 0.0: must be a finite number > 0"),
+    ({"alpha": float("nan"), "actions": 10}, "sac", r"conservative_critic.alpha = nan: must be a finite number > 0"),
+    ({"alpha": 1.0, "actions": 0}, "sac", r"conservative_critic.actions = 0: must be an integer >= 1"),
+    ({"alpha": 1.0, "actions": 2.5}, "sac", r"conservative_critic.actions = 2.5: must be an integer >= 1"),
+])
+def test_bad_options_are_named(spec, algo, match):
+    with pytest.raises(ValueError, match=match):
+        conservative_options(spec, algo)
+
+
+def test_good_options_pass():
+    assert conservative_options({"alpha": 2, "actions": 4}, "sac") == {"alpha": 2.0, "actions": 4}
+
+
+def _sac(**kwargs):
+    from stable_baselines3 import SAC
+
+    return SAC("MlpPolicy", gym.make("Pendulum-v1"), seed=0, device="cpu", learning_starts=50, batch_size=64,
+               policy_kwargs={"net_arch": [32, 32]}, **kwargs)
+
+
+def test_the_term_raises_the_replayed_actions_values_against_the_others():
+    """Replayed actions all near +0.8: minimising the term alone must open a gap between the critics'
+    value there and their mean value at uniform actions, and lower the term itself."""
+    torch.manual_seed(0)
+    model = _sac()
+    obs = torch.as_tensor(np.random.default_rng(0).normal(size=(256, 3)), dtype=torch.float32)
+    data = torch.full((256, 1), 0.8) + 0.02 * torch.randn(256, 1)
+    uniform = torch.empty(256, 1).uniform_(-1.0, 1.0)
+
+    def advantage() -> float:
+        with torch.no_grad():
+            pairs = zip(model.critic(obs, data), model.critic(obs, uniform), strict=True)
+            return float(np.mean([(qd - qu).mean() for qd, qu in pairs]))
+
+    before_gap, before = float(conservative_gap(model, obs, data, 8).detach()), advantage()
+    optimiser = torch.optim.Adam(model.critic.parameters(), lr=1e-2)
+    for _ in range(200):
+        optimiser.zero_grad()
+        conservative_gap(model, obs, data, 8).backward()
+        optimiser.step()
+    assert advantage() > before + 1.0
+    assert float(conservative_gap(model, obs, data, 8).detach()) < before_gap - 1.0
+
+
+def test_the_callback_adds_the_term_to_every_critic_step_and_gives_the_step_back():
+    model = _sac(train_freq=1, gradient_steps=2)
+    callback = conservative_critic_callback(alpha=1.0, n_actions=4)
+    model.learn(total_timesteps=80, callback=callback)
+    assert callback.steps == 2 * (80 - 50)  # two gradient steps per env step after learning_starts
+    assert "step" not in model.critic.optimizer.__dict__  # the class's own step again
