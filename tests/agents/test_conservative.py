@@ -66,3 +66,17 @@ def test_the_callback_adds_the_term_to_every_critic_step_and_gives_the_step_back
     model.learn(total_timesteps=80, callback=callback)
     assert callback.steps == 2 * (80 - 50)  # two gradient steps per env step after learning_starts
     assert "step" not in model.critic.optimizer.__dict__  # the class's own step again
+
+
+def test_train_refuses_a_bad_entry_before_any_env_is_made(tmp_path):
+    import yaml
+
+    from monorail_env.agents.train import train
+
+    conf = tmp_path / "conf.yml"
+    for algo, spec, message in (("sac", {"alpha": -1.0, "actions": 10}, "conservative_critic.alpha = -1.0"),
+                                ("tqc", {"alpha": 1.0, "actions": 10}, "conservative_critic with algo = 'tqc'")):
+        conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {"n_timesteps": 10, "conservative_critic": spec}}))
+        with pytest.raises(ValueError, match=message):
+            train(algo, "MonorailSingleCar-v0", tmp_path / "refused", conf_file=str(conf), progress=False)
+        assert not (tmp_path / "refused").exists()
