@@ -27,13 +27,21 @@ from monorail_env.agents.floors import evaluation_floors as floors
 from monorail_env.resume import staged_outputs
 
 
-def load(paths: list[Path], controllers: list[str] | None = None) -> pd.DataFrame:
+def load(paths: list[Path], controllers: list[str] | None = None,
+         renames: dict[str, str] | None = None) -> pd.DataFrame:
     """The CSVs joined: CSVs of other seeds pool, those of the same seeds add controllers. A controller
     in several CSVs must ride alike where they share a scenario and seed (passive included: the same
     beams; any other: the same policy under one name). With ``controllers``, only theirs (and
     passive's) rows, each required in every CSV, e.g. to pool held-out sets that ran the same
-    controllers beside different others."""
+    controllers beside different others. ``renames`` (old name: new name) first, in each CSV: one
+    controller under the names of different runs (a folder path, then ``ppo:default``); refused
+    where a CSV has both names."""
     frames = [pd.read_csv(p) for p in paths]
+    for path, frame in zip(paths, frames, strict=True):
+        for old, new in (renames or {}).items():
+            if (frame.controller == old).any() and (frame.controller == new).any():
+                raise ValueError(f"--rename {old}={new}: {path} has both names")
+            frame["controller"] = frame["controller"].replace(old, new)
     if controllers is not None:
         for path, frame in zip(paths, frames, strict=True):
             missing = [c for c in controllers if not (frame.controller == c).any()]
@@ -77,8 +85,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--controllers", default=None,
                         help="comma-separated: only these (and passive), each required in every CSV")
+    parser.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
+                        help="read controller OLD as NEW in every CSV, before --controllers (repeatable)")
     args = parser.parse_args(argv)
-    out = floors(load(args.csv, None if args.controllers is None else args.controllers.split(",")))
+    renames = {}
+    for item in args.rename:
+        old, sep, new = item.partition("=")
+        if not (sep and old and new):
+            parser.error(f"--rename {item!r}: expected OLD=NEW (two controller names)")
+        renames[old] = new
+    try:
+        rows = load(args.csv, None if args.controllers is None else args.controllers.split(","), renames)
+    except ValueError as err:
+        parser.error(str(err))
+    out = floors(rows)
     command = "python experiments/operating_range_floors.py " + " ".join(sys.argv[1:] if argv is None else argv)
     with staged_outputs(args.out) as stage:
         out.to_csv(stage / "floors.csv", index=False)

@@ -79,3 +79,25 @@ def test_one_name_for_two_policies_is_refused(tmp_path):
         m.load([a, b])
     out = m.floors(m.load([a, c])).set_index("controller")
     assert out.loc["x", "seeds"] == 2 and out.loc["x", "d_lateral_pct"] == pytest.approx(-5.0)
+
+
+def test_a_rename_pools_one_controller_under_two_names(tmp_path, capsys):
+    m = _module()
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    rows_a = _rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("ppo:folder", 1.9, 2.9, [0.4, 0.5])
+    pd.DataFrame(rows_a).to_csv(a, index=False)
+    rows_b = [{**r, "seed": r["seed"] + 10} for r in _rows("passive", 2.0, 3.0, [0.4, 0.5])
+              + _rows("ppo:default", 1.8, 2.9, [0.4, 0.5])]
+    pd.DataFrame(rows_b).to_csv(b, index=False)
+    out = m.floors(m.load([a, b], ["ppo:default"], {"ppo:folder": "ppo:default"})).set_index("controller")
+    assert out.loc["ppo:default", "seeds"] == 4
+    assert out.loc["ppo:default", "d_lateral_pct"] == pytest.approx(-7.5)  # (1.85 - 2.0) / 2.0
+    both = tmp_path / "both.csv"
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("ppo:folder", 1.9, 2.9, [0.4, 0.5])
+                 + _rows("ppo:default", 1.8, 2.9, [0.4, 0.5])).to_csv(both, index=False)
+    with pytest.raises(SystemExit):
+        m.main([str(both), "--rename", "ppo:folder=ppo:default", "--out", str(tmp_path / "out")])
+    assert "has both names" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        m.main([str(a), "--rename", "ppo:folder", "--out", str(tmp_path / "out")])
+    assert "expected OLD=NEW" in capsys.readouterr().err
