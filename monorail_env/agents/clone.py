@@ -27,6 +27,7 @@ actor's optimiser takes its first step.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -160,18 +161,14 @@ def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: flo
 
     class HoldActor(BaseCallback):
         def _on_training_start(self) -> None:
-            optimiser = cast(Any, self.model).actor.optimizer
-            self._own = optimiser.__dict__.get("step")  # normally none: the class's step
-            step = optimiser.step
-
-            def held_step(*args: Any, **kwargs: Any) -> Any:
+            def before_step() -> bool:
                 if self.model.num_timesteps < until_timesteps:
-                    return None
+                    return False
                 if weight is not None:
                     self._behaviour_cloning_gradient(weight)
-                return step(*args, **kwargs)
+                return True
 
-            optimiser.step = held_step
+            self._undo = hook_optimiser_step(cast(Any, self.model).actor.optimizer, before_step)
 
         def _behaviour_cloning_gradient(self, alpha: float) -> None:
             model = cast(Any, self.model)
@@ -191,13 +188,30 @@ def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: flo
             self.logger.record("train/bc_loss", float(bc))
 
         def _on_training_end(self) -> None:
-            optimiser = cast(Any, self.model).actor.optimizer
-            if self._own is None:
-                del optimiser.step
-            else:
-                optimiser.step = self._own
+            self._undo()
 
         def _on_step(self) -> bool:
             return True
 
     return HoldActor()
+
+
+def hook_optimiser_step(optimiser: Any, before_step: Callable[[], bool]) -> Callable[[], None]:
+    """Make ``optimiser.step`` call ``before_step()`` first (it may add to the gradients) and skip the
+    step where that returns False; returns the function that gives the optimiser its own step back.
+    The training callbacks on SB3's actor and critic optimisers use it (SB3 has no hook there)."""
+    own = optimiser.__dict__.get("step")  # normally none: the class's step
+    step = optimiser.step
+
+    def hooked_step(*args: Any, **kwargs: Any) -> Any:
+        return step(*args, **kwargs) if before_step() else None
+
+    optimiser.step = hooked_step
+
+    def undo() -> None:
+        if own is None:
+            del optimiser.step
+        else:
+            optimiser.step = own
+
+    return undo

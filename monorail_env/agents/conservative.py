@@ -71,34 +71,25 @@ def conservative_critic_callback(alpha: float, n_actions: int) -> Any:
     gradient SB3 has just computed. The optimiser's own step is given back when training ends."""
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from .clone import hook_optimiser_step
+
     class ConservativeCritic(BaseCallback):
         steps = 0  # critic steps that got the term
 
         def _on_training_start(self) -> None:
-            optimiser = cast(Any, self.model).critic.optimizer
-            self._own = optimiser.__dict__.get("step")  # normally none: the class's step
-            step = optimiser.step
+            self._undo = hook_optimiser_step(cast(Any, self.model).critic.optimizer, self._add_gradient)
 
-            def conservative_step(*args: Any, **kwargs: Any) -> Any:
-                self._add_gradient()
-                return step(*args, **kwargs)
-
-            optimiser.step = conservative_step
-
-        def _add_gradient(self) -> None:
+        def _add_gradient(self) -> bool:
             model = cast(Any, self.model)
             data = model.replay_buffer.sample(model.batch_size, env=model._vec_normalize_env)
             gap = conservative_gap(model, data.observations, data.actions, n_actions)
             (alpha * gap).backward()
             self.steps += 1
             self.logger.record("train/cql_gap", float(gap.detach()))
+            return True
 
         def _on_training_end(self) -> None:
-            optimiser = cast(Any, self.model).critic.optimizer
-            if self._own is None:
-                del optimiser.step
-            else:
-                optimiser.step = self._own
+            self._undo()
 
         def _on_step(self) -> bool:
             return True
