@@ -100,7 +100,7 @@ def jobs_of(controllers: list[str], values: list[float], seeds: list[int], workd
     def seeds_of(sc: Scenario) -> list[int]:
         return seeds if line_seeds is None or sc.env_id != "MonorailLine-v1" else line_seeds
 
-    jobs: list[tuple] = [("passive", "passive", key, 0.0, sc, seed) for sc in SCENARIOS for seed in seeds_of(sc)]
+    jobs: list[tuple] = [("passive", "passive", key, math.nan, sc, seed) for sc in SCENARIOS for seed in seeds_of(sc)]
     for controller in controllers:
         for value in values:
             name = controller if controller.startswith(LAW) else _policy_copy(controller, value, workdir, key)

@@ -12,11 +12,16 @@ history is the same beam's, read from ``info["baseline_d2"]`` at every step):
 - ``law_lateral`` / ``law_vertical``: the law on those dampers only, the others passive (action 0);
 - ``law_no_curve_roll``: the law without its relative roll term near curves (``curve_relative_roll_Nspm`` 0).
 
-Window ``i`` starts ``spacing_m * i`` past the line's first window start, on class B (the line's own
-class, as ``monorail evaluate`` runs it), with irregularity seed ``seed_base + i``; each window at AW0
-and AW3. Writes ``line_d2_sources.csv`` (one row per episode and car: both maxima, when, where, the
-element and the speed phase there), ``line_d2_sources.md`` (the paired change per setting and load,
-then per route element of the law's maximum) and ``line_d2_sources.png``, staged and moved in whole.
+Window ``i`` starts at the admissible start nearest to ``spacing_m * i`` past the line's first (a
+start met twice is run once), on class B (the line's own class, as ``monorail evaluate`` runs it),
+with irregularity seed ``seed_base + i``; each window at AW0 and AW3. Both maxima are taken over the
+controlled episode's steps: where it ends early (``terminated``: a stabilizing tyre lifted), the
+twin's maximum is that of the same stretch, not of the whole window. The ``passive_s_m`` and
+``passive_element`` of a row place the twin's maximum at the controlled train's position at that
+step (the two trains are millimetres apart). Writes ``line_d2_sources.csv`` (one row per episode and
+car: both maxima, when, where, the element and the speed phase there), ``line_d2_sources.md`` (the
+paired change per setting and load, then per route element of the law's maximum) and
+``line_d2_sources.png``, staged and moved in whole.
 """
 
 from __future__ import annotations
@@ -103,18 +108,23 @@ def _episode(job: tuple[str, str, float, int]) -> list[dict[str, Any]]:
     d2_a, twin_a, pos = np.array(d2), np.array(twin), np.array(positions)
     if not (np.isfinite(d2_a).all() and np.isfinite(twin_a).all()):
         raise RuntimeError(f"{setting} {load} window {start_m} m seed {seed}: non-finite D2")
-    accel, mid = profile.acceleration_mps2(), 0.5 * (profile.s_m[1:] + profile.s_m[:-1])
+    accel = profile.acceleration_mps2()  # constant on each interval between the profile's nodes
+
+    def phase_of(head_m: float) -> str:
+        interval = int(np.clip(np.searchsorted(profile.s_m, head_m, side="right") - 1, 0, len(accel) - 1))
+        return phase_at(float(accel[interval]))
+
     rows = []
     for car in range(d2_a.shape[1]):
         row: dict[str, Any] = {"setting": setting, "load_case": load, "window_start_m": start_m, "seed": seed,
-                               "car": car, "steps": len(times)}
+                               "car": car, "steps": len(times), "terminated": terminated}
         for prefix, x in (("", d2_a[:, car]), ("passive_", twin_a[:, car])):
             k = int(np.argmax(x))
             s = float(pos[k, car])
             head = float(pos[k, 0])
             row |= {f"{prefix}d2_max": float(x[k]), f"{prefix}t_s": float(times[k]), f"{prefix}s_m": s,
                     f"{prefix}element": element_at(route, s),
-                    f"{prefix}phase": phase_at(float(np.interp(head, mid, accel)))}
+                    f"{prefix}phase": phase_of(head)}
         row["d_d2_max"] = row["d2_max"] - row["passive_d2_max"]
         rows.append(row)
     return rows
@@ -126,7 +136,8 @@ def tables(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     g = df.groupby(["setting", "load_case"], sort=False)
     raised = g.d_d2_max.apply(lambda s: int((s > 0.01).sum()))
     per_setting = pd.DataFrame({"cars": g.size(), "d_d2_max": g.d_d2_max.mean(), "sd": g.d_d2_max.std(),
-                                "raised_by_0.01": raised, "passive_d2_max": g.passive_d2_max.mean()}).reset_index()
+                                "raised_by_0.01": raised, "passive_d2_max": g.passive_d2_max.mean(),
+                                "cars_of_ended_episodes": g.terminated.sum()}).reset_index()
     law = df[df.setting == "law"]
     h = law.groupby(["load_case", "element", "phase"])
     per_element = pd.DataFrame({"cars": h.size(), "d_d2_max": h.d_d2_max.mean(), "largest": h.d_d2_max.max(),

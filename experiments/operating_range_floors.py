@@ -34,14 +34,20 @@ def load(paths: list[Path], controllers: list[str] | None = None,
     beams; any other: the same policy under one name). With ``controllers``, only theirs (and
     passive's) rows, each required in every CSV, e.g. to pool held-out sets that ran the same
     controllers beside different others. ``renames`` (old name: new name) first, in each CSV: one
-    controller under the names of different runs (a folder path, then ``ppo:default``); refused
-    where a CSV has both names."""
+    controller under the names of different runs (a folder path, then ``ppo:default``), all at
+    once; refused where it would give two controllers of one CSV the same name."""
     frames = [pd.read_csv(p) for p in paths]
+    renames = renames or {}
+    for old, new in renames.items():
+        if not any((f.controller == old).any() for f in frames):
+            raise ValueError(f"--rename {old}={new}: no CSV has a controller {old!r}")
     for path, frame in zip(paths, frames, strict=True):
-        for old, new in (renames or {}).items():
-            if (frame.controller == old).any() and (frame.controller == new).any():
-                raise ValueError(f"--rename {old}={new}: {path} has both names")
-            frame["controller"] = frame["controller"].replace(old, new)
+        names = sorted(set(frame.controller))
+        for target in {renames.get(c, c) for c in names}:
+            sources = [c for c in names if renames.get(c, c) == target]
+            if len(sources) > 1:
+                raise ValueError(f"--rename: {path} would name {sources} alike ({target!r})")
+        frame["controller"] = frame["controller"].map(lambda c: renames.get(c, c))  # at once: no chains
     if controllers is not None:
         for path, frame in zip(paths, frames, strict=True):
             missing = [c for c in controllers if not (frame.controller == c).any()]
@@ -93,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         old, sep, new = item.partition("=")
         if not (sep and old and new):
             parser.error(f"--rename {item!r}: expected OLD=NEW (two controller names)")
+        if old in renames:
+            parser.error(f"--rename {item!r}: {old!r} is renamed twice")
         renames[old] = new
     try:
         rows = load(args.csv, None if args.controllers is None else args.controllers.split(","), renames)

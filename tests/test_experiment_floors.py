@@ -97,7 +97,18 @@ def test_a_rename_pools_one_controller_under_two_names(tmp_path, capsys):
                  + _rows("ppo:default", 1.8, 2.9, [0.4, 0.5])).to_csv(both, index=False)
     with pytest.raises(SystemExit):
         m.main([str(both), "--rename", "ppo:folder=ppo:default", "--out", str(tmp_path / "out")])
-    assert "has both names" in capsys.readouterr().err
+    assert "would name ['ppo:default', 'ppo:folder'] alike" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         m.main([str(a), "--rename", "ppo:folder", "--out", str(tmp_path / "out")])
     assert "expected OLD=NEW" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        m.main([str(a), "--rename", "ppo:typo=ppo:default", "--out", str(tmp_path / "out")])
+    assert "no CSV has a controller 'ppo:typo'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        m.main([str(a), "--rename", "ppo:folder=x", "--rename", "ppo:folder=y", "--out", str(tmp_path / "out")])
+    assert "renamed twice" in capsys.readouterr().err
+    c = tmp_path / "c.csv"
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("p", 1.9, 2.9, [0.4, 0.5])
+                 + _rows("q", 1.8, 2.9, [0.4, 0.5])).to_csv(c, index=False)
+    swapped = m.load([c], None, {"p": "q", "q": "p"}).groupby("controller").sperling_lateral.mean()
+    assert swapped["p"] == pytest.approx(1.8) and swapped["q"] == pytest.approx(1.9)  # at once, not chained

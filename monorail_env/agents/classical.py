@@ -325,7 +325,8 @@ class ClassicalPolicy:
         if self.law != "modal_skyhook":
             raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_SKYHOOK_SCALE}: only modal_skyhook has a roll "
                              "skyhook gain (c_roll) to scale")
-        if not (math.isfinite(scale) and 0.0 <= scale <= 1.0):
+        number = not isinstance(scale, bool) and isinstance(scale, (int, float))
+        if not (number and math.isfinite(scale) and 0.0 <= scale <= 1.0):
             raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_SKYHOOK_SCALE} = {scale!r}: must be a number "
                              "from 0 to 1")
 

@@ -199,7 +199,8 @@ def actor_hold_callback(until_timesteps: int, teacher: Any = None, bc_alpha: flo
 def hook_optimiser_step(optimiser: Any, before_step: Callable[[], bool]) -> Callable[[], None]:
     """Make ``optimiser.step`` call ``before_step()`` first (it may add to the gradients) and skip the
     step where that returns False; returns the function that gives the optimiser its own step back.
-    The training callbacks on SB3's actor and critic optimisers use it (SB3 has no hook there)."""
+    The training callbacks on SB3's actor and critic optimisers use it (SB3 has no hook there). Two
+    hooks on one optimiser must be undone in the reverse order (none does that today)."""
     own = optimiser.__dict__.get("step")  # normally none: the class's step
     step = optimiser.step
 

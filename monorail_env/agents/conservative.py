@@ -7,7 +7,12 @@ sits above the realised value within two checkpoints of every freed run), and it
 CQL's term, ``alpha (log sum_a' exp Q(s, a') - Q(s, a_data))`` averaged over a replay batch and the
 critics, is what offline-to-online RL adds against exactly that over-estimation. The sum over a'
 is estimated as in CQL(H): ``actions`` uniform actions on [-1, 1]^d and ``actions`` actions of the
-current policy per state, each weighted by its sampling density (importance sampling).
+current policy per state, each weighted by its sampling density (importance sampling). SB3's critic
+loss is half the sum of the critics' squared errors; the term adds alpha times the critics' mean gap,
+so against each critic's squared error alpha is CQL's alpha for SAC's two critics. In many action
+dimensions a narrow policy's density is far above the uniform's (18 dimensions at log-std -2:
+about e^32), and the sum is the uniform actions' almost alone: the term then lowers the values at
+random actions, CQL with a uniform proposal.
 
 The ``conservative_critic`` entry of a hyperparameter file (SAC only)::
 

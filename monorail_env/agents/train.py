@@ -456,9 +456,9 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     from stable_baselines3.common.vec_env import VecNormalize
 
     hp = load_hyperparams(algo, env_id, conf_file)
+    conservative = _conservative_callbacks(algo, hp)  # checked before any env or teacher is loaded
     clone = _clone_spec(algo, hp)
     teacher = _load_teacher(clone["run"], env_id) if clone is not None else None
-    conservative = _conservative_callbacks(algo, hp)  # checked before any env is made
     env_kwargs = {**hp.get("env_kwargs", {}), **(extra_env_kwargs or {})}
     n = int(n_envs or hp.get("n_envs", 1))
     total = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 1e5)))

@@ -60,6 +60,61 @@ def test_the_term_raises_the_replayed_actions_values_against_the_others():
     assert float(conservative_gap(model, obs, data, 8).detach()) < before_gap - 1.0
 
 
+class _ConstantCritic:
+    """Two critics that value every action at ``c`` (per state), and a policy with a fixed log density."""
+
+    def __init__(self, c: torch.Tensor, log_prob: float, dim: int) -> None:
+        self.c, self.dim = c, dim
+        self.actor = self
+        self._log_prob = log_prob
+
+    def critic(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        n = actions.shape[0] // self.c.shape[0]
+        q = self.c.repeat_interleave(n).view(-1, 1)
+        return q, q + 1.0
+
+    def action_log_prob(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return torch.zeros(obs.shape[0], self.dim), torch.full((obs.shape[0],), self._log_prob)
+
+
+def test_the_gap_of_a_critic_blind_to_actions_is_the_log_mean_inverse_density():
+    """Q(s, a) = c(s) for every a: each critic's gap is log((2^d + 1 / pi) / 2), independent of c (the
+    importance weights are 1 / density: 2^d for the uniform actions, 1 / pi for the policy's)."""
+    dim, log_prob = 3, 0.7
+    model = _ConstantCritic(torch.tensor([0.3, -2.0, 5.0]), log_prob, dim)
+    gap = conservative_gap(model, torch.zeros(3, 4), torch.zeros(3, dim), n_actions=5)
+    expected = np.log((2.0 ** dim + np.exp(-log_prob)) / 2.0)
+    assert float(gap) == pytest.approx(expected, rel=1e-6)
+
+
+def test_the_hook_is_on_the_critic_and_adds_its_gradient_before_the_step():
+    """With the critic's gradients zeroed, its Adam step moves nothing unless the term's gradient is
+    added first; the actor's optimiser is left alone; the critic's own step comes back at the end."""
+    model = _sac()
+    model.learn(total_timesteps=60)  # a replay buffer with data in it
+    model.critic.optimizer.state.clear()  # Adam's moments at 0: a zero gradient moves nothing
+
+    def zero_gradient_step() -> list[torch.Tensor]:
+        before = [p.detach().clone() for p in model.critic.parameters()]
+        for p in model.critic.parameters():
+            p.grad = torch.zeros_like(p)
+        model.critic.optimizer.step()
+        return before
+
+    before = zero_gradient_step()  # the control: without the hook nothing moves
+    assert all(torch.equal(a, b) for a, b in zip(before, model.critic.parameters(), strict=True))
+    callback = conservative_critic_callback(alpha=1.0, n_actions=4)
+    callback.init_callback(model)
+    callback.on_training_start(locals(), globals())
+    assert "step" in model.critic.optimizer.__dict__ and "step" not in model.actor.optimizer.__dict__
+    model.critic.optimizer.state.clear()
+    before = zero_gradient_step()
+    assert callback.steps == 1
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.critic.parameters(), strict=True))
+    callback.on_training_end()
+    assert "step" not in model.critic.optimizer.__dict__
+
+
 def test_the_callback_adds_the_term_to_every_critic_step_and_gives_the_step_back():
     model = _sac(train_freq=1, gradient_steps=2)
     callback = conservative_critic_callback(alpha=1.0, n_actions=4)

@@ -211,6 +211,8 @@ def test_the_roll_skyhook_scale_is_c_roll_scaled_in_the_curve_and_nothing_off_it
     ("vertical", -0.1, r"vertical\.curve_roll_skyhook_scale = -0\.1: must be a number from 0 to 1"),
     ("vertical", 1.5, r"vertical\.curve_roll_skyhook_scale = 1\.5: must be a number from 0 to 1"),
     ("vertical", float("nan"), r"vertical\.curve_roll_skyhook_scale = nan: must be a number from 0 to 1"),
+    ("vertical", "5e-1", r"vertical\.curve_roll_skyhook_scale = '5e-1': must be a number from 0 to 1"),
+    ("vertical", True, r"vertical\.curve_roll_skyhook_scale = True: must be a number from 0 to 1"),
     ("lateral", 0.5, r"lateral\.curve_roll_skyhook_scale: a vertical-group gain"),
 ])
 def test_bad_roll_skyhook_scales_are_named(curve_env, group, value, match):
