@@ -9,10 +9,10 @@ critics, is what offline-to-online RL adds against exactly that over-estimation.
 is estimated as in CQL(H): ``actions`` uniform actions on [-1, 1]^d and ``actions`` actions of the
 current policy per state, each weighted by its sampling density (importance sampling). SB3's critic
 loss is half the sum of the critics' squared errors; the term adds alpha times the critics' mean gap,
-so against each critic's squared error alpha is CQL's alpha for SAC's two critics. In many action
-dimensions a narrow policy's density is far above the uniform's (18 dimensions at log-std -2:
-about e^32), and the sum is the uniform actions' almost alone: the term then lowers the values at
-random actions, CQL with a uniform proposal.
+so against each critic's squared error alpha is CQL's alpha for SAC's two critics. A narrow
+policy's density is far above the uniform's (six dimensions at log-std -2: about e^11 near its
+mean), so its actions weigh in the sum only where the critic values them that much above random
+ones; elsewhere the term lowers the values at random actions, CQL with a uniform proposal.
 
 The ``conservative_critic`` entry of a hyperparameter file (SAC only)::
 
