@@ -54,10 +54,12 @@ modal_skyhook:    # skyhook on the car body's modes: sway, yaw and roll (through
                   # inside the floor's margins on the development seeds 4100000-02
                   # (docs/control_operating_range.md, "Relative roll damping on curves").
                   # Near curves (0.15.0) its roll skyhook gain c_roll is halved
-                  # (curve_roll_skyhook_scale): on the line's arcs the vertical half raised D2; of
+                  # (curve_roll_skyhook_scale): on the line's arcs the vertical half raised D2. Of
                   # 1 / 0.5 / 0.25 / 0 on the development seeds (R100 4100000-02, line 4100000-11)
-                  # the rule took 0.5, and a held-out test (8200000-02, the line on 8200000-11)
-                  # confirmed it (docs/control_operating_range.md, "The law's roll skyhook near curves")
+                  # 0.5 was taken to a held-out test (8200000-02, the line on 8200000-11), which
+                  # it passed; read at full precision the scan's own rule had kept 1 (0.5's R100
+                  # AW0 D2 change was 0.0004 above 1's; docs/control_operating_range.md, "The law's
+                  # roll skyhook near curves")
   vertical: {c_bounce: 4.4e+4, c_pitch: 2.7e+4, c_roll: 2.5e+5, c_min: 1.5e+3,
              full_gain_speed_kmh: 60.0, curve_highpass_hz: 0.5, curve_lead_m: 10.0, curve_hold_s: 6.0,
              curve_relative_roll_Nspm: 2.4e+4, curve_roll_skyhook_scale: 0.5}
