@@ -293,9 +293,10 @@ class ClassicalPolicy:
             if corner > 0.0 or g.get(CURVE_ROLL_GAIN, 0.0) > 0.0 or g.get(CURVE_ROLL_SKYHOOK_SCALE, 1.0) != 1.0:
                 curve_params.append((g.get("curve_lead_m", 0.0), g.get("curve_hold_s", 0.0)))
         self._curve = None
-        if CURVE_ROLL_GAIN in self._gains.get("lateral", {}):
-            raise ValueError(f"{self.law}.lateral.{CURVE_ROLL_GAIN}: a vertical-group gain (the vertical dampers "
-                             "damp the roll)")
+        for key in (CURVE_ROLL_GAIN, CURVE_ROLL_SKYHOOK_SCALE):  # the vertical dampers carry the roll
+            if key in self._gains.get("lateral", {}):
+                raise ValueError(f"{self.law}.lateral.{key}: a vertical-group gain (the vertical dampers damp the "
+                                 "roll)")
         roll_c = self._gains.get("vertical", {}).get(CURVE_ROLL_GAIN, 0.0)
         if not (math.isfinite(roll_c) and roll_c >= 0.0):
             raise ValueError(f"{self.law}.vertical.{CURVE_ROLL_GAIN} = {roll_c!r}: must be a finite number >= 0 "
@@ -316,9 +317,6 @@ class ClassicalPolicy:
             self._curve = CurveProximity(env, lead, hold)
 
     def _check_roll_skyhook_scale(self) -> None:
-        if CURVE_ROLL_SKYHOOK_SCALE in self._gains.get("lateral", {}):
-            raise ValueError(f"{self.law}.lateral.{CURVE_ROLL_SKYHOOK_SCALE}: a vertical-group gain (c_roll is "
-                             "the vertical dampers')")
         if CURVE_ROLL_SKYHOOK_SCALE not in self._gains.get("vertical", {}):
             return
         scale = self._gains["vertical"][CURVE_ROLL_SKYHOOK_SCALE]
