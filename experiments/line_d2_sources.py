@@ -171,10 +171,7 @@ def window_starts(spacing_m: float) -> list[float]:
     env = gym.make(f"monorail_env:{ENV_ID}", route="reference", comfort_baseline="none")
     try:
         env.reset(seed=0)
-        u = env.unwrapped
-        profile = u.speed_profile
-        # the env's own admissible starts (the candidates it draws a window from)
-        candidates = u._window_candidates(profile, u._train_extent(u.config, int(u.config["n_cars"]))[1])
+        candidates = env.unwrapped.window_candidates_m()
     finally:
         env.close()
     lo, hi = float(candidates[0]), float(candidates[-1])

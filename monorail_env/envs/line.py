@@ -335,6 +335,11 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         """The current route's speed profile for this train (head car position -> m/s)."""
         return self._profile
 
+    def window_candidates_m(self) -> np.ndarray:
+        """The window starts a reset of the current route draws from (head car position, m): where
+        the train fits behind it and the planned speed is high enough (a study sweeping the line reads them)."""
+        return self._window_candidates(self._profile, self._train_extent(self.config, int(self.config["n_cars"]))[1])
+
     @property
     def line(self) -> Line:
         return self._line

@@ -185,3 +185,21 @@ def test_a_simulator_moved_to_another_route_runs_as_one_built_there() -> None:
     with pytest.raises(ValueError, match="set_alignment"):
         TrainSimulator(settle=False).set_alignment(here, start_b)
     env.close()
+
+
+def test_window_candidates_are_the_starts_a_reset_draws_from() -> None:
+    """Every start a reset draws lies on the candidates it reports, and each end of them is a start a
+    reset accepts (just before the first one it refuses)."""
+    env = gym.make(ID, route="reference", comfort_baseline="none")
+    u = env.unwrapped
+    env.reset(seed=0)
+    candidates = u.window_candidates_m()
+    assert candidates.size > 10 and np.all(np.diff(candidates) > 0)
+    for seed in (1, 2, 3):
+        _, info = env.reset(seed=seed)
+        assert info["window_start_m"] in candidates
+    for start in (float(candidates[0]), float(candidates[-1])):
+        assert env.reset(seed=0, options={"window_start_m": start})[1]["window_start_m"] == start
+    with pytest.raises(ValueError, match="window_start_m"):
+        env.reset(seed=0, options={"window_start_m": float(candidates[0]) - 1.0})
+    env.close()
