@@ -31,13 +31,35 @@ RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
 #: (curvature or cant from ``curve_hold_s`` (s, >= 0, default 0) behind a car to ``curve_lead_m``
 #: (m, >= 0, default 0) ahead of it, with its lag); ``curve_radius_below_m`` (m, > 0): only curves
 #: tighter than that radius count, cant alone not (absent: any curvature or cant); absent or
-#: false: none (and the curve keys are refused without it).
-GATE_KEYS = ("speed_kmh", "curves", "curve_lead_m", "curve_hold_s", "curve_radius_below_m")
+#: false: none (and the curve keys are refused without it). ``load_weight: [w_empty, w_crush]``: a
+#: load term, each car's weight ``w_empty + (w_crush - w_empty) * p_c`` with ``p_c`` the car's
+#: passengers over its crush load (AW3; what the load-weighing valve gives, ``vehicle.layout``), both in
+#: [0, 1]; absent: 1 (``[1, 0.5]`` blends the learned part half and half with the law at crush load).
+#: ``load_speed_kmh: [v_full, v_none]`` (with ``load_weight`` only): the load term acts fully at or
+#: below v_full, not at all at or above v_none, linearly between (km/h, as the speed term reads it).
+GATE_KEYS = ("speed_kmh", "curves", "curve_lead_m", "curve_hold_s", "curve_radius_below_m", "load_weight",
+             "load_speed_kmh")
+
+
+def _is_number(value: Any) -> bool:
+    """A finite real number (not a bool)."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def _speed_pair(options: dict[str, Any], key: str, low: str, high: str) -> tuple[float, float]:
+    """The gate's ``key``, a pair [low, high] of speeds (km/h, 0 <= low < high), or a ValueError naming it."""
+    speeds = options[key]
+    if not isinstance(speeds, (list, tuple)) or len(speeds) != 2:
+        raise ValueError(f"gate.{key} = {speeds!r}: expected [{low}, {high}] (km/h, 0 <= {low} < {high})")
+    a, b = (_gate_number(key, v) for v in speeds)
+    if a >= b:
+        raise ValueError(f"gate.{key} = {speeds!r}: {low} must be below {high} (km/h, 0 <= {low} < {high})")
+    return a, b
 
 
 def _gate_number(key: str, value: Any) -> float:
     """A finite real number >= 0 for the gate's ``key``, or a ValueError naming both."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+    if not _is_number(value) or value < 0:
         raise ValueError(f"gate.{key} = {value!r}: must be a finite number >= 0")
     return float(value)
 
@@ -53,6 +75,8 @@ class Gate:
     curve_lead_m: float = 0.0
     curve_hold_s: float = 0.0
     curve_radius_below_m: float | None = None
+    load_weight: tuple[float, float] | None = None
+    load_speed_kmh: tuple[float, float] | None = None
 
     @classmethod
     def parse(cls, options: Any) -> Gate:
@@ -65,12 +89,7 @@ class Gate:
             raise ValueError(f"gate[{unknown[0]!r}]: unknown key; allowed: {list(GATE_KEYS)}")
         off = on = None
         if "speed_kmh" in options:
-            speeds = options["speed_kmh"]
-            if not isinstance(speeds, (list, tuple)) or len(speeds) != 2:
-                raise ValueError(f"gate.speed_kmh = {speeds!r}: expected [v_off, v_on] (km/h, 0 <= v_off < v_on)")
-            off, on = (_gate_number("speed_kmh", v) for v in speeds)
-            if off >= on:
-                raise ValueError(f"gate.speed_kmh = {speeds!r}: v_off must be below v_on (km/h, 0 <= v_off < v_on)")
+            off, on = _speed_pair(options, "speed_kmh", "v_off", "v_on")
         curves = options.get("curves", False)
         if not isinstance(curves, bool):
             raise ValueError(f"gate.curves = {curves!r}: must be true or false")
@@ -83,14 +102,50 @@ class Gate:
             if radius <= 0.0:
                 raise ValueError(f"gate.curve_radius_below_m = {options['curve_radius_below_m']!r}: must be a "
                                  "radius > 0 (m)")
+        load = None
+        if "load_weight" in options:
+            weights = options["load_weight"]
+            if (not isinstance(weights, (list, tuple)) or len(weights) != 2
+                    or not all(_is_number(w) and 0.0 <= w <= 1.0 for w in weights)):
+                raise ValueError(f"gate.load_weight = {weights!r}: expected [w_empty, w_crush], each a number "
+                                 "in [0, 1] (the learned part's weight at AW0 and at AW3)")
+            load = (float(weights[0]), float(weights[1]))
+        load_speed = None
+        if "load_speed_kmh" in options:
+            if load is None:
+                raise ValueError(f"gate.load_speed_kmh = {options['load_speed_kmh']!r}: allowed only with "
+                                 "load_weight (it fades the load term)")
+            load_speed = _speed_pair(options, "load_speed_kmh", "v_full", "v_none")
         return cls(off, on, curves, _gate_number("curve_lead_m", options.get("curve_lead_m", 0.0)),
-                   _gate_number("curve_hold_s", options.get("curve_hold_s", 0.0)), radius)
+                   _gate_number("curve_hold_s", options.get("curve_hold_s", 0.0)), radius, load, load_speed)
 
     def speed_weight(self, speed_kmh: float) -> float:
         """1 at or above v_on, 0 at or below v_off, linear between (1 without a speed term)."""
         if self.speed_off_kmh is None or self.speed_on_kmh is None:
             return 1.0
         return float(np.clip((speed_kmh - self.speed_off_kmh) / (self.speed_on_kmh - self.speed_off_kmh), 0.0, 1.0))
+
+    def load_weights(self, payload_fraction: np.ndarray) -> np.ndarray:
+        """Per car, the load term at its payload fraction (passengers over crush load; 1 without one)."""
+        p = np.asarray(payload_fraction, dtype=np.float64)
+        if self.load_weight is None:
+            return np.ones_like(p)
+        empty, crush = self.load_weight
+        return empty + (crush - empty) * np.clip(p, 0.0, 1.0)
+
+    def load_speed_share(self, speed_kmh: float) -> float:
+        """How much of the load term acts at ``speed_kmh``: 1 at or below v_full, 0 at or above v_none,
+        linear between (1 without ``load_speed_kmh``)."""
+        if self.load_speed_kmh is None:
+            return 1.0
+        full, none = self.load_speed_kmh
+        return float(np.clip((none - speed_kmh) / (none - full), 0.0, 1.0))
+
+
+def payload_fraction(layout: Any) -> np.ndarray:
+    """Per car, its passengers over its variant's crush load (AW3): 0 empty, 1 at AW3 (``vehicle.layout``)."""
+    body = layout.vehicle.car_body
+    return np.array([car.passengers / getattr(body, car.variant).passengers_aw3 for car in layout.cars])
 
 
 def _is_lateral(action_name: str) -> bool:
@@ -115,7 +170,8 @@ class LawResidual:
 
     With a ``gate`` (``GATE_KEYS``), car c's dampers of ``residual_dampers`` get
     ``g_c * (the action above) + (1 - g_c) * (the law's own action there)``, with
-    ``g_c = speed_weight * (1 - curve_weight_c)`` in [0, 1] per step: g = 1 is the action above
+    ``g_c = speed_weight * (1 - curve_weight_c) * load_c`` in [0, 1] per step (``load_c`` the load term
+    as much of it as acts at the speed): g = 1 is the action above
     exactly, g = 0 the law on every damper."""
 
     def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,
@@ -164,16 +220,22 @@ class LawResidual:
         self._curve = (CurveProximity(self._env, self.gate.curve_lead_m, self.gate.curve_hold_s,
                                       self.gate.curve_radius_below_m)
                        if self.gate is not None and self.gate.curves else None)
+        self._load_term = (None if self.gate is None or self.gate.load_weight is None else
+                           self.gate.load_weights(payload_fraction(self._env.unwrapped.simulator.layout)))  # type: ignore[attr-defined]
         self.gate_weight = None
 
     def _gate_weights(self) -> np.ndarray:
-        """Per car, ``g_c = speed_weight * (1 - curve_weight_c)`` at the simulator's present state (the
-        curve proximity's lag advances: once per step)."""
+        """Per car, ``g_c = speed_weight * (1 - curve_weight_c) * (1 - share * (1 - load_weight_c))`` at the
+        simulator's present state, ``share`` the load term's at the speed (the curve proximity's lag
+        advances: once per step)."""
         assert self.gate is not None
         n_cars = self._env.unwrapped.simulator.outputs["car_out"].shape[0]  # type: ignore[attr-defined]
-        g = np.full(n_cars, self.gate.speed_weight(train_speed_kmh(self._env)))
+        speed = train_speed_kmh(self._env)
+        g = np.full(n_cars, self.gate.speed_weight(speed))
         if self._curve is not None:
             g = g * (1.0 - self._curve.step())
+        if self._load_term is not None:
+            g = g * (1.0 - self.gate.load_speed_share(speed) * (1.0 - self._load_term))
         return np.clip(g, 0.0, 1.0)
 
     def combined_action(self, obs: np.ndarray, residual: np.ndarray) -> np.ndarray:

@@ -44,21 +44,24 @@ def test_the_active_ppo_rides_better_than_passive_on_its_own_id():
     assert lateral[1] < 0.9 * lateral[0]  # held-out: -31 % over 20 s; 10 % here leaves room for a short beam
 
 
-#: Folders made from another by pinning a law setting after training: (folder, source, the
-#: vertical-group gains key added, its value). Nothing else may differ.
+#: Folders made from another by pinning law or gate settings after training: (folder, source, the
+#: mapping under ``per_car.residual`` of ``env_kwargs.json`` that gained keys, the keys and values
+#: added). Nothing else may differ.
 DERIVED = [
     ("ppo_per_car_composite_roll_MonorailLine-v1", "ppo_per_car_composite_MonorailLine-v1",
-     "curve_relative_roll_Nspm", 36000.0),
+     ("gains", "vertical"), {"curve_relative_roll_Nspm": 36000.0}),
     ("sac_per_car_composite_clone_bc_roll_MonorailLine-v1", "sac_per_car_composite_clone_bc_MonorailLine-v1",
-     "curve_relative_roll_Nspm", 36000.0),
+     ("gains", "vertical"), {"curve_relative_roll_Nspm": 36000.0}),
+    ("ppo_per_car_composite_roll_crush_MonorailLine-v1", "ppo_per_car_composite_roll_MonorailLine-v1",
+     ("gate",), {"load_weight": [1.0, 0.5], "load_speed_kmh": [65.0, 75.0]}),
 ]
 
 
-@pytest.mark.parametrize(("folder", "source", "key", "value"), DERIVED, ids=lambda x: str(x)[:24])
-def test_a_derived_folder_is_its_source_with_one_law_setting_pinned(folder, source, key, value):
-    """The same network, observation statistics and records; the env record differs by the one key
-    in the law half's vertical gains (docs/control_operating_range.md, "Relative roll damping on
-    curves"): a mis-copied or retrained file fails here."""
+@pytest.mark.parametrize(("folder", "source", "where", "added"), DERIVED, ids=lambda x: str(x)[:24])
+def test_a_derived_folder_is_its_source_with_settings_pinned(folder, source, where, added):
+    """The same network, observation statistics and records; the env record differs by the keys added
+    to the residual option (docs/control_operating_range.md: "Relative roll damping on curves", "The
+    learned half's weight at crush load"): a mis-copied or retrained file fails here."""
     import json
 
     new, old = Path(PRETRAINED_DIR) / folder, Path(PRETRAINED_DIR) / source
@@ -67,7 +70,10 @@ def test_a_derived_folder_is_its_source_with_one_law_setting_pinned(folder, sour
         if path.name != "env_kwargs.json":
             assert (new / path.name).read_bytes() == path.read_bytes(), path.name
     record_new, record_old = (json.loads((f / "env_kwargs.json").read_text()) for f in (new, old))
-    vertical = record_new["per_car"]["residual"]["gains"]["vertical"]
-    assert vertical.pop(key) == value
-    assert key not in record_old["per_car"]["residual"]["gains"]["vertical"]
+    mapping_new, mapping_old = record_new["per_car"]["residual"], record_old["per_car"]["residual"]
+    for part in where:
+        mapping_new, mapping_old = mapping_new[part], mapping_old[part]
+    for key, value in added.items():
+        assert mapping_new.pop(key) == value
+        assert key not in mapping_old
     assert record_new == record_old

@@ -4,12 +4,13 @@ scaled and clipped; an SB3 policy trained through it is bound to a raw env for e
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
-import monorail_env  # noqa: F401
+import monorail_env
 from monorail_env.agents.classical import REQUIRED_ENV_KWARGS, ClassicalPolicy
 from monorail_env.agents.residual import ResidualWrapper
 
@@ -192,8 +193,8 @@ GATE_KWARGS = {**PER_CAR_KWARGS, "action_mode": "passive_offset", "speed_kmh": 3
 COMPOSITE = {"law": "modal_skyhook", "residual_scale": 1.0, "law_dampers": "lateral", "residual_dampers": "vertical"}
 
 
-def _gate_env(env_id: str = "MonorailTrain-v1"):
-    return gym.make(f"monorail_env:{env_id}", **GATE_KWARGS)
+def _gate_env(env_id: str = "MonorailTrain-v1", load_case: str = "AW0"):
+    return gym.make(f"monorail_env:{env_id}", **GATE_KWARGS, load_case=load_case)
 
 
 def _speed_kmh(env) -> float:
@@ -203,12 +204,12 @@ def _speed_kmh(env) -> float:
     return 3.6 * float(np.mean(np.abs(env.unwrapped.simulator.outputs["car_out"][:, CO_V])))
 
 
-def _ride(gate, env_id: str = "MonorailTrain-v1", steps: int = 8, seed: int = 6):
+def _ride(gate, env_id: str = "MonorailTrain-v1", steps: int = 8, seed: int = 6, load_case: str = "AW0"):
     """(combined actions, the law's own actions, residuals, speeds (km/h)) of the composite with ``gate``
     stepped on one env, the law a separately made ClassicalPolicy on the same observations."""
     from monorail_env.agents.residual import LawResidual
 
-    env = _gate_env(env_id)
+    env = _gate_env(env_id, load_case)
     obs, _ = env.reset(seed=seed)
     combiner = LawResidual(env, full_width=True, gate=gate, **COMPOSITE)
     law = ClassicalPolicy(env, "modal_skyhook")
@@ -279,7 +280,78 @@ def test_a_curve_radius_threshold_counts_only_the_tighter_curves():
     assert not np.allclose(open_gate, law)
 
 
+def _car_of_action(env) -> np.ndarray:
+    """The car of each controlled damper, read from its name here (``names.parse_damper_name``)."""
+    from monorail_env.names import parse_damper_name
+
+    return np.array([parse_damper_name(n).car for n in env.unwrapped.action_names])
+
+
+@pytest.mark.parametrize("load_case", ["AW3", "AW1"])
+def test_the_load_term_blends_each_car_by_its_payload(load_case):
+    """``load_weight: [w_empty, w_crush]``: each car's vertical dampers get g_c * residual + (1 - g_c) *
+    the law's, with g_c = w_empty + (w_crush - w_empty) * passengers / crush passengers, the counts
+    taken from the vehicle file here (head cars 34 seats of 211 at crush, middle cars 40 of 230: AW1's
+    weight differs by car); the lateral dampers stay the law's."""
+    import yaml
+
+    body = yaml.safe_load(Path(monorail_env.__file__).parent.joinpath(
+        "configs/vehicle/chongqing_line3.yaml").read_text())["car_body"]
+    env = _gate_env(load_case=load_case)
+    variants = [car.variant for car in env.unwrapped.simulator.layout.cars]
+    fraction = np.array([1.0 if load_case == "AW3" else body[v]["seats"] / body[v]["passengers_aw3"]
+                         for v in variants])
+    g_car = 0.9 + (0.2 - 0.9) * fraction
+    action, law, residual, _ = _ride({"load_weight": [0.9, 0.2]}, load_case=load_case)
+    g = g_car[_car_of_action(env)]
+    vertical = ~_lateral()
+    expected = g[vertical] * np.clip(residual[:, vertical], -1, 1) + (1 - g[vertical]) * law[:, vertical]
+    np.testing.assert_allclose(action[:, vertical], expected, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(action[:, ~vertical], law[:, ~vertical])
+    if load_case == "AW1":
+        assert len(set(np.round(g_car, 6))) == 2  # head and middle cars weighted apart
+
+
+def test_the_load_term_leaves_an_empty_train_to_its_learned_part():
+    """``load_weight: [1, w]`` on an empty train (AW0) is the ungated composite, bit for bit; at crush load
+    ``[1, 0]`` is the law on every damper."""
+    np.testing.assert_array_equal(_ride({"load_weight": [1.0, 0.0]})[0], _ride(None)[0])
+    action, law, *_ = _ride({"load_weight": [1.0, 0.0]}, load_case="AW3")
+    np.testing.assert_array_equal(action, law)
+
+
+def test_the_load_term_fades_with_speed_between_its_two_speeds():
+    """``load_speed_kmh: [v_full, v_none]`` at crush load (p = 1): g = 1 - s * (1 - w_crush) with
+    s = (v_none - v) / (v_none - v_full) at the train's speed v (36 km/h here, read independently);
+    a band below the episode's speeds is the ungated composite, one above it the load term alone."""
+    gate = {"load_weight": [1.0, 0.2], "load_speed_kmh": [20.0, 60.0]}
+    action, law, residual, speed = _ride(gate, load_case="AW3")
+    share = (60.0 - speed) / 40.0
+    assert np.all((share > 0.2) & (share < 0.8))
+    g = 1.0 - share * (1.0 - 0.2)
+    vertical = ~_lateral()
+    expected = g[:, None] * np.clip(residual[:, vertical], -1, 1) + (1 - g[:, None]) * law[:, vertical]
+    np.testing.assert_allclose(action[:, vertical], expected, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(action[:, ~vertical], law[:, ~vertical])
+    below = {"load_weight": [1.0, 0.2], "load_speed_kmh": [5.0, 10.0]}
+    np.testing.assert_array_equal(_ride(below, load_case="AW3")[0], _ride(None, load_case="AW3")[0])
+    above = {"load_weight": [1.0, 0.2], "load_speed_kmh": [100.0, 200.0]}
+    np.testing.assert_allclose(_ride(above, load_case="AW3")[0], _ride({"load_weight": [1.0, 0.2]}, load_case="AW3")[0],
+                               rtol=1e-6, atol=1e-7)
+
+
 @pytest.mark.parametrize(("gate", "match"), [
+    ({"load_speed_kmh": [65.0, 75.0]}, r"gate.load_speed_kmh = \[65.0, 75.0\]: allowed only with load_weight"),
+    ({"load_weight": [1.0, 0.5], "load_speed_kmh": [75.0, 65.0]},
+     r"gate.load_speed_kmh = \[75.0, 65.0\]: v_full must be below v_none"),
+    ({"load_weight": [1.0, 0.5], "load_speed_kmh": 70.0}, r"gate.load_speed_kmh = 70.0: expected \[v_full, v_none\]"),
+    ({"load_weight": [1.0, 0.5], "load_speed_kmh": [-1.0, 70.0]}, "gate.load_speed_kmh = -1.0: must be a finite"),
+    ({"load_weight": [1.0, 1.5]},
+     r"gate.load_weight = \[1.0, 1.5\]: expected \[w_empty, w_crush\], each a number in \[0, 1\]"),
+    ({"load_weight": [0.5]}, r"gate.load_weight = \[0.5\]: expected \[w_empty, w_crush\]"),
+    ({"load_weight": "half"}, "gate.load_weight = 'half': expected"),
+    ({"load_weight": [float("nan"), 1.0]}, r"gate.load_weight = \[nan, 1.0\]: expected"),
+    ({"load_weight": [True, 0.5]}, r"gate.load_weight = \[True, 0.5\]: expected"),
     ({"curves": True, "curve_radius_below_m": 0.0}, "gate.curve_radius_below_m = 0.0: must be a radius > 0"),
     ({"curve_radius_below_m": 250.0}, "gate.curve_radius_below_m = 250.0: allowed only with curves: true"),
     ({"speed": [20, 40]}, r"gate\['speed'\]: unknown key"),
