@@ -22,7 +22,8 @@ folder with the run's records first. ``--gate`` (repeatable) is a JSON mapping o
 ``GATE_PRESETS``; each gate adds one row set, labelled with its JSON. ``--cache DIR`` keeps finished
 episodes (and the composite folders) in DIR, so a rerun with another gate runs only its own
 episodes. Development seeds only: nothing here is a held-out result. Writes ``evaluation.csv`` and
-``floors.md`` (``agents.floors``' rule), staged and moved in whole.
+``floors.md`` (``agents.floors``' rule), staged and moved in whole. ``--envs`` and ``--loads`` keep
+part of the operating-range grid (``evaluate.build_grid``), e.g. the line at crush load.
 """
 
 from __future__ import annotations
@@ -118,16 +119,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed-base", type=int, default=4_100_000)
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--policy", default=POLICY, help="ppo:<folder>, ppo:default or ppo:<run>/checkpoints/<zip>")
+    parser.add_argument("--policy", default=POLICY,
+                        help="ppo:<folder>, ppo:default or ppo:<run>/checkpoints/<zip> (sac: likewise)")
     parser.add_argument("--gate", action="append", default=[],
                         help=f"a gate (JSON mapping or one of {sorted(GATE_PRESETS)}); repeatable")
+    parser.add_argument("--envs", help="these grid ids only, e.g. MonorailLine-v1 (default: the whole grid)")
+    parser.add_argument("--loads", help="these load cases only, e.g. AW3 (default: the grid's)")
     parser.add_argument("--cache", help="a folder keeping finished episodes between runs (default: none)")
     parser.add_argument("--out", required=True)
     args = parser.parse_args(argv)
-    if not args.policy.startswith("ppo:"):
-        parser.error(f"--policy {args.policy!r}: expected ppo:<folder>, ppo:default or a checkpoint zip")
+    if not args.policy.startswith(("ppo:", "sac:")):
+        parser.error(f"--policy {args.policy!r}: expected ppo:<folder>, ppo:default, a checkpoint zip, or the "
+                     "same with sac:")
     try:
         gates = [parse_gate(text) for text in args.gate]
+    except ValueError as exc:
+        parser.error(str(exc))
+    try:
+        scenarios = evaluate.build_grid("operating-range", envs=args.envs.split(",") if args.envs else None,
+                                        loads=args.loads.split(",") if args.loads else None)
     except ValueError as exc:
         parser.error(str(exc))
     seeds = [args.seed_base + k for k in range(args.seeds)]
@@ -136,11 +146,12 @@ def main(argv: list[str] | None = None) -> int:
         source, policy = policy_run_folder(args.policy, where)
         own_composite = "residual" in (json.loads((source / "env_kwargs.json").read_text()).get("per_car") or {})
         label = f"composite: law lateral, {args.policy} vertical"
-        labels = {f"ppo:{composite_folder(source, where)}": label}
+        algo = args.policy.split(":", 1)[0]
+        labels = {f"{algo}:{composite_folder(source, where)}": label}
         for gate in gates:
-            labels[f"ppo:{composite_folder(source, where, gate)}"] = f"gated {label}, gate {json.dumps(gate)}"
+            labels[f"{algo}:{composite_folder(source, where, gate)}"] = f"gated {label}, gate {json.dumps(gate)}"
         alone = [] if own_composite else [policy]
-        df, _ = evaluate.evaluate(["passive", LAW, *alone, *labels], evaluate.operating_range_grid(), seeds, None,
+        df, _ = evaluate.evaluate(["passive", LAW, *alone, *labels], scenarios, seeds, None,
                                   args.workers, cache=JobCache(Path(args.cache) / "episodes") if args.cache else None)
     df["controller"] = df["controller"].replace({**labels, **({alone[0]: args.policy} if alone else {})})
     table = evaluation_floors(df)

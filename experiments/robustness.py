@@ -4,8 +4,8 @@
 
 Each controller (``--controllers``, as ``monorail evaluate`` names them; passive always joins) runs
 every scenario (the straight at 80 km/h, class B and at 20 km/h, class A, both AW0, on
-``MonorailTrain-v1``; the R100 route ``MonorailCurve-v1`` at its own 36 km/h, class A, AW0) on every
-condition:
+``MonorailTrain-v1``; the R100 route ``MonorailCurve-v1`` at its own 36 km/h, class A, AW0; ``--load``
+sets another load case for all of them) on every condition:
 
 * ``default``: the default vehicle (``chongqing_line3``), the one every controller was tuned or trained on;
 * ``calibrated``: each shipped calibrated variant (``reproduction.cli.CALIBRATED_VEHICLES``: today
@@ -32,6 +32,7 @@ then, so the same command resumes after an interruption.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import itertools
 import json
 import sys
@@ -50,6 +51,7 @@ from monorail_env.agents.floors import MAX_D2_RISE, MAX_INDEX_RISE_PCT, paired_c
 from monorail_env.agents.train import OutOfTrainingConditionsWarning
 from monorail_env.analysis.sensitivity import overrides_for, to_values
 from monorail_env.analysis.sensitivity_ranges import PARAMETERS, Parameter
+from monorail_env.config.schema import LOAD_CASES
 from monorail_env.reproduction.cli import CALIBRATED_VEHICLES
 from monorail_env.resume import JobCache, staged_outputs
 
@@ -324,6 +326,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="seconds per episode (default: each id's own: 20 s straight, the whole R100 route)")
     parser.add_argument("--scenarios", default=None,
                         help="indices into the scenarios (0: 80 km/h B, 1: 20 km/h A, 2: R100), e.g. 0,2")
+    parser.add_argument("--load", default=None, help="one load case for every scenario, e.g. AW3 (default: AW0)")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--out", default="runs/robustness")
     parser.add_argument("--no-progress", action="store_true")
@@ -343,6 +346,10 @@ def main(argv: list[str] | None = None) -> int:
             scenarios = [SCENARIOS[int(i)] for i in args.scenarios.split(",") if i.strip()]
         except (ValueError, IndexError):
             parser.error(f"--scenarios = {args.scenarios!r}: indices 0..{len(SCENARIOS) - 1} separated by commas")
+    if args.load is not None:
+        if args.load not in LOAD_CASES:
+            parser.error(f"--load = {args.load!r}: allowed values are {list(LOAD_CASES)}")
+        scenarios = [dataclasses.replace(sc, load_case=args.load) for sc in scenarios]
     paths = tuple(p.strip() for p in args.parameters.split(",") if p.strip())
     try:
         conds = conditions(args.draws, args.draw_seed, paths, () if args.no_calibrated else CALIBRATED_VEHICLES,

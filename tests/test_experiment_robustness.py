@@ -131,3 +131,24 @@ def test_a_failing_write_leaves_nothing(m, tiny, tmp_path, monkeypatch):
         m.write_outputs(df, conds, out, "test", 1.0, [m.SEED_BASE])
     assert not out.exists() or not any(out.iterdir())
     assert not list(tmp_path.glob(".out.*"))  # no staging folder left behind
+
+
+def test_load_sets_every_scenarios_load_case_and_a_bad_one_is_refused(m, monkeypatch, tmp_path):
+    """``--load AW3``: the chosen scenarios go to the study at crush load, all else theirs; an unknown
+    load case stops with the parser's error."""
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_jobs(controllers, scenarios, *args, **kwargs):
+        seen["scenarios"] = scenarios
+        raise Stop
+
+    monkeypatch.setattr(m, "jobs", fake_jobs)
+    with pytest.raises(Stop):
+        m.main(["--controllers", "passive", "--scenarios", "0,2", "--load", "AW3", "--out", str(tmp_path / "o")])
+    assert seen["scenarios"] == [Scenario("MonorailTrain-v1", 80.0, "B", "AW3"),
+                                 Scenario("MonorailCurve-v1", 36.0, "A", "AW3")]
+    with pytest.raises(SystemExit):
+        m.main(["--controllers", "passive", "--load", "AW9", "--out", str(tmp_path / "o")])
