@@ -7,7 +7,9 @@ the learned part to the lateral or the vertical dampers (a smaller action space 
 faster); the law still drives every controlled damper. The wrapper needs the env kwargs of
 ``classical.REQUIRED_ENV_KWARGS``. A ``gate`` (``LawResidual``, the per-car view's ``residual.gate``)
 hands the residual dampers back to the law where the learned part is not trusted: at low speed and
-near curves, where the per-car composite rode worse than passive on development seeds.
+near curves, where the per-car composite rode worse than passive on development seeds; its load term
+blends the two by each car's payload (at crush load, below line speed, half and half rode better
+than either alone: docs/control_operating_range.md, "The learned half's weight at crush load").
 """
 
 from __future__ import annotations

@@ -54,6 +54,8 @@ DERIVED = [
      ("gains", "vertical"), {"curve_relative_roll_Nspm": 36000.0}),
     ("ppo_per_car_composite_roll_crush_MonorailLine-v1", "ppo_per_car_composite_roll_MonorailLine-v1",
      ("gate",), {"load_weight": [1.0, 0.5], "load_speed_kmh": [65.0, 75.0]}),
+    ("sac_per_car_composite_clone_bc_roll_crush_MonorailLine-v1", "sac_per_car_composite_clone_bc_roll_MonorailLine-v1",
+     ("gate",), {"load_weight": [1.0, 0.5], "load_speed_kmh": [65.0, 75.0]}),
 ]
 
 
