@@ -27,27 +27,46 @@ from monorail_env.agents.floors import evaluation_floors as floors
 from monorail_env.resume import staged_outputs
 
 
+def apply_renames(paths: list[Path], frames: list[pd.DataFrame], renames: dict[str, str],
+                  file_renames: dict[Path, dict[str, str]]) -> None:
+    """``load``'s renames, in place: ``renames`` in every CSV, ``file_renames[path]`` in that one only;
+    a ValueError for a name no CSV (or not that CSV) has, or two controllers of one CSV named alike."""
+    for path in file_renames:
+        if path not in paths:
+            raise ValueError(f"--rename-in {path}: not one of the CSVs given")
+    for old, new in renames.items():
+        if not any((f.controller == old).any() for f in frames):
+            raise ValueError(f"--rename {old}={new}: no CSV has a controller {old!r}")
+    for path, frame in zip(paths, frames, strict=True):
+        own = file_renames.get(path, {})
+        for old, new in own.items():
+            if not (frame.controller == old).any():
+                raise ValueError(f"--rename-in {path} {old}={new}: that CSV has no controller {old!r}")
+            if old in renames:
+                raise ValueError(f"--rename-in {path} {old}={new}: {old!r} is renamed by --rename too")
+        mapping = {**renames, **own}
+        names = sorted(set(frame.controller))
+        for target in {mapping.get(c, c) for c in names}:
+            sources = [c for c in names if mapping.get(c, c) == target]
+            if len(sources) > 1:
+                raise ValueError(f"--rename: {path} would name {sources} alike ({target!r})")
+        frame["controller"] = frame["controller"].map(lambda c, m=mapping: m.get(c, c))  # at once: no chains
+
+
 def load(paths: list[Path], controllers: list[str] | None = None,
-         renames: dict[str, str] | None = None) -> pd.DataFrame:
+         renames: dict[str, str] | None = None,
+         file_renames: dict[Path, dict[str, str]] | None = None) -> pd.DataFrame:
     """The CSVs joined: CSVs of other seeds pool, those of the same seeds add controllers. A controller
     in several CSVs must ride alike where they share a scenario and seed (passive included: the same
     beams; any other: the same policy under one name). With ``controllers``, only theirs (and
     passive's) rows, each required in every CSV, e.g. to pool held-out sets that ran the same
     controllers beside different others. ``renames`` (old name: new name) first, in each CSV: one
     controller under the names of different runs (a folder path, then ``ppo:default``), all at
-    once; refused where it would give two controllers of one CSV the same name."""
+    once; refused where it would give two controllers of one CSV the same name. ``file_renames``
+    (a CSV's path: its own renames) apply in that CSV only, beside ``renames``: ``ppo:default`` named
+    different folders in runs of different versions."""
     frames = [pd.read_csv(p) for p in paths]
-    renames = renames or {}
-    for old, new in renames.items():
-        if not any((f.controller == old).any() for f in frames):
-            raise ValueError(f"--rename {old}={new}: no CSV has a controller {old!r}")
-    for path, frame in zip(paths, frames, strict=True):
-        names = sorted(set(frame.controller))
-        for target in {renames.get(c, c) for c in names}:
-            sources = [c for c in names if renames.get(c, c) == target]
-            if len(sources) > 1:
-                raise ValueError(f"--rename: {path} would name {sources} alike ({target!r})")
-        frame["controller"] = frame["controller"].map(lambda c: renames.get(c, c))  # at once: no chains
+    apply_renames(paths, frames, renames or {}, file_renames or {})
     if controllers is not None:
         for path, frame in zip(paths, frames, strict=True):
             missing = [c for c in controllers if not (frame.controller == c).any()]
@@ -93,17 +112,32 @@ def main(argv: list[str] | None = None) -> int:
                         help="comma-separated: only these (and passive), each required in every CSV")
     parser.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
                         help="read controller OLD as NEW in every CSV, before --controllers (repeatable)")
+    parser.add_argument("--rename-in", action="append", default=[], nargs=2, metavar=("CSV", "OLD=NEW"),
+                        help="read controller OLD as NEW in that CSV only (repeatable)")
     args = parser.parse_args(argv)
-    renames = {}
-    for item in args.rename:
+
+    def pair(item: str, flag: str) -> tuple[str, str]:
         old, sep, new = item.partition("=")
         if not (sep and old and new):
-            parser.error(f"--rename {item!r}: expected OLD=NEW (two controller names)")
+            parser.error(f"{flag} {item!r}: expected OLD=NEW (two controller names)")
+        return old, new
+
+    renames: dict[str, str] = {}
+    for item in args.rename:
+        old, new = pair(item, "--rename")
         if old in renames:
             parser.error(f"--rename {item!r}: {old!r} is renamed twice")
         renames[old] = new
+    file_renames: dict[Path, dict[str, str]] = {}
+    for path, item in args.rename_in:
+        old, new = pair(item, f"--rename-in {path}")
+        own = file_renames.setdefault(Path(path), {})
+        if old in own:
+            parser.error(f"--rename-in {path} {item!r}: {old!r} is renamed twice there")
+        own[old] = new
     try:
-        rows = load(args.csv, None if args.controllers is None else args.controllers.split(","), renames)
+        rows = load(args.csv, None if args.controllers is None else args.controllers.split(","), renames,
+                    file_renames)
     except ValueError as err:
         parser.error(str(err))
     out = floors(rows)

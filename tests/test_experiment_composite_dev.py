@@ -63,4 +63,5 @@ def test_envs_and_loads_keep_that_part_of_the_grid(monkeypatch, tmp_path):
     with pytest.raises(Stop):
         m.main(["--policy", "sac:default", "--envs", "MonorailLine-v1", "--gate", gate, "--out", str(tmp_path / "o")])
     sac = [c for c in seen["controllers"] if c.startswith("sac:")]
-    assert len(sac) == 2 and not any(c.startswith("ppo:") for c in seen["controllers"])  # the composite and its gated copy
+    # the composite and its gated copy, both SAC
+    assert len(sac) == 2 and not any(c.startswith("ppo:") for c in seen["controllers"])

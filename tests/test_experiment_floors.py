@@ -112,3 +112,25 @@ def test_a_rename_pools_one_controller_under_two_names(tmp_path, capsys):
                  + _rows("q", 1.8, 2.9, [0.4, 0.5])).to_csv(c, index=False)
     swapped = m.load([c], None, {"p": "q", "q": "p"}).groupby("controller").sperling_lateral.mean()
     assert swapped["p"] == pytest.approx(1.8) and swapped["q"] == pytest.approx(1.9)  # at once, not chained
+
+
+def test_a_rename_in_one_csv_leaves_the_others(tmp_path, capsys):
+    """``--rename-in CSV OLD=NEW``: ``ppo:default`` is one folder in one run and another in the next;
+    only that CSV's rows are read under the new name, and a name that CSV lacks is refused."""
+    m = _module()
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    pd.DataFrame(_rows("passive", 2.0, 3.0, [0.4, 0.5]) + _rows("ppo:default", 1.9, 2.9, [0.4, 0.5])
+                 + _rows("ppo:new", 1.7, 2.9, [0.4, 0.5])).to_csv(a, index=False)  # ppo:default was the old one
+    pd.DataFrame([{**r, "seed": r["seed"] + 10} for r in _rows("passive", 2.0, 3.0, [0.4, 0.5])
+                  + _rows("ppo:default", 1.8, 2.9, [0.4, 0.5])]).to_csv(b, index=False)  # here the new one
+    out = m.floors(m.load([a, b], ["ppo:new"], None, {b: {"ppo:default": "ppo:new"}})).set_index("controller")
+    assert out.loc["ppo:new", "seeds"] == 4
+    assert out.loc["ppo:new", "d_lateral_pct"] == pytest.approx(-12.5)  # (1.75 - 2.0) / 2.0
+    assert m.main([str(a), str(b), "--rename-in", str(b), "ppo:default=ppo:new", "--controllers", "ppo:new",
+                   "--out", str(tmp_path / "out")]) == 0
+    with pytest.raises(SystemExit):
+        m.main([str(a), str(b), "--rename-in", str(b), "ppo:new=x", "--out", str(tmp_path / "out")])
+    assert "that CSV has no controller 'ppo:new'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        m.main([str(a), "--rename-in", str(b), "ppo:default=x", "--out", str(tmp_path / "out")])
+    assert "not one of the CSVs given" in capsys.readouterr().err

@@ -44,7 +44,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from .. import names
 from .monorail_train import LIFT_OFF_D2, MonorailTrainEnv
-from .reward import REWARD_TERMS, RelativeComfort, RewardWeights, car_reward_terms
+from .reward import REWARD_TERMS, RelativeComfort, RewardWeights, car_cost, car_reward_terms
 from .settings import RESET_OPTIONS
 from .vector import TrainStepper
 
@@ -332,8 +332,10 @@ class PerCarVecEnv(VecEnv):
             self._lengths[rows] += 1
             car_infos = []
             d2, d2_twin = info["d2"], info.get("baseline_d2")
+            threshold = env.unwrapped.settings.d2_threshold
             for c in range(self.n_cars):
-                ci: dict[str, Any] = {"car": c, "d2": float(d2[c])}  # for a constraint on D2 (agents/constrained.py)
+                # for a constraint on D2 (agents/constrained.py); the car's CMDP cost (reward.car_cost)
+                ci: dict[str, Any] = {"car": c, "d2": float(d2[c]), "cost": car_cost(float(d2[c]), threshold)}
                 if d2_twin is not None:
                     ci["baseline_d2"] = float(d2_twin[c])
                 if done:

@@ -34,6 +34,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from .per_car import CarSlices, _train, base_reset_options, car_rewards, checked_point_power
+from .reward import car_cost
 from .settings import EnvSettings
 from .vector import TrainStepper
 
@@ -124,7 +125,8 @@ class PerCarVectorEnv(gym.vector.VectorEnv):
             rewards[rows] = car_rewards(self.trains[i], info, self.comfort_point_power)
             terminated[rows], truncated[rows] = bool(term), bool(trunc)
             per = self._train_obs(i, o)
-            car_infos = [self._car_info(c, info, bool(term or trunc)) for c in range(n)]
+            threshold = self.trains[i].unwrapped.settings.d2_threshold
+            car_infos = [self._car_info(c, info, bool(term or trunc), threshold) for c in range(n)]
             self._ended[i] = bool(term or trunc)
             if self._ended[i] and self.autoreset_mode == AutoresetMode.SAME_STEP:
                 finals.append((i, per, car_infos))  # reset below, once every train has stepped
@@ -141,10 +143,12 @@ class PerCarVectorEnv(gym.vector.VectorEnv):
                 self._ended[i] = False
         return obs, rewards, terminated, truncated, infos
 
-    def _car_info(self, c: int, info: dict[str, Any], done: bool) -> dict[str, Any]:
-        """Car c's share of a train's step ``info``: its index and D2 (and its passive twin's), and at
-        the episode's end its entries of the episode summary (Sperling indices, D1 and D2 maxima)."""
-        out: dict[str, Any] = {"car": c, "d2": float(info["d2"][c])}
+    def _car_info(self, c: int, info: dict[str, Any], done: bool, d2_threshold: float) -> dict[str, Any]:
+        """Car c's share of a train's step ``info``: its index, D2 and CMDP cost (``reward.car_cost``; and
+        its passive twin's D2), and at the episode's end its entries of the episode summary (Sperling
+        indices, D1 and D2 maxima)."""
+        d2 = float(info["d2"][c])
+        out: dict[str, Any] = {"car": c, "d2": d2, "cost": car_cost(d2, d2_threshold)}
         if "baseline_d2" in info:
             out["baseline_d2"] = float(info["baseline_d2"][c])
         if done:

@@ -84,6 +84,13 @@ def d2_cost(d2: float, threshold: float) -> float:
     return 1.0 if d2 > threshold else 0.0
 
 
+def car_cost(d2_car: float, threshold: float) -> float:
+    """One car's share of the CMDP cost, as the per-car views put it in each car's info: 1.0 where
+    that car's D2 (its worse bogie's) is above ``threshold`` or not finite (a diverged step), else 0.0;
+    the train's ``info["cost"]`` is the largest of them."""
+    return 1.0 if not math.isfinite(d2_car) else d2_cost(d2_car, threshold)
+
+
 def d2_excess(d2: Any, d2_twin: Any, power: float) -> Any:
     """The D2 cost above the passive twin's (``d2_excess_weight`` weighs it). ``power`` 1:
     ``max(0, D2 - D2_twin)``, only raising D2 over passive costs. ``power`` p > 1: the signed

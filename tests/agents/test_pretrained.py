@@ -79,3 +79,20 @@ def test_a_derived_folder_is_its_source_with_settings_pinned(folder, source, whe
         assert mapping_new.pop(key) == value
         assert key not in mapping_old
     assert record_new == record_old
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize(("speed_kmh", "load_case"), [(80.0, "AW0"), (50.0, "AW3")])
+def test_the_default_policies_ride_better_than_passive_on_an_unseen_beam(algo, speed_kmh, load_case):
+    """``ppo:default`` and ``sac:default`` against passive on the same short beam (a seed no study used),
+    empty at line speed and at crush load at 50 km/h (where the gate's load term blends in the law):
+    both Sperling indices below passive's (held out over 20 s: about −11 / −7 % and −9 / −7 %), so a
+    mis-copied model, a broken gate or a wrong default fails here."""
+    scenario = Scenario("MonorailTrain-v1", speed_kmh, "B", load_case)
+    seed, duration_s = 6_390_001, 5.0
+    passive = run_episode("passive", scenario, seed, duration_s)["rows"]
+    policy = run_episode(f"{algo}:default", scenario, seed, duration_s)["rows"]
+    for axis in ("sperling_lateral", "sperling_vertical"):
+        ride = [np.mean([r[axis] for r in rows]) for rows in (passive, policy)]
+        assert np.isfinite(ride).all()
+        assert ride[1] < ride[0], (axis, ride)

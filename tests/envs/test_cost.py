@@ -74,3 +74,44 @@ def test_a_diverged_step_costs_one():
     env.reset(seed=1)
     _, _, terminated, _, info = env._diverged_step("a test's divergence", 10)  # the env's own path for one
     assert terminated and info["cost"] == 1.0 and np.isnan(info["d2"]).all()
+
+
+def test_each_car_of_the_per_car_views_gets_its_own_cost():
+    """``PerCarVecEnv`` (SB3) and the registered per-car VectorEnv put each car's CMDP cost beside its
+    D2: 1 exactly where that car's D2 is above ``d2_threshold`` (read from the car's own info); class C
+    at 80 km/h with a threshold of 0.15 gives steps on both sides (checked, so the test cannot pass on
+    all-zero costs)."""
+    from monorail_env.envs.per_car import PerCarVecEnv
+
+    kw = {"episode_duration": 0.3, "track_class": "C", "d2_threshold": 0.15}
+    venv = PerCarVecEnv([lambda: gym.make("monorail_env:MonorailTrain-v1", **kw)])
+    venv.seed(1)
+    venv.reset()
+    rng = np.random.default_rng(5)
+    seen = set()
+    for _ in range(20):
+        actions = rng.uniform(-0.5, 0.5, (venv.num_envs, *venv.action_space.shape)).astype(np.float32)
+        _, _, dones, infos = venv.step(actions)
+        for ci in infos:
+            assert ci["cost"] == (1.0 if ci["d2"] > kw["d2_threshold"] else 0.0) and type(ci["cost"]) is float
+            seen.add(ci["cost"])
+        if dones.any():
+            break
+    assert seen == {0.0, 1.0}
+    venv.close()
+    vec = gym.make_vec("monorail_env:MonorailTrainPerCar-v1", num_envs=4, **kw)
+    vec.reset(seed=1)
+    seen = set()
+    for _ in range(20):
+        *_, infos = vec.step(rng.uniform(-0.5, 0.5, vec.action_space.shape).astype(np.float32))
+        if "cost" in infos:
+            assert np.array_equal(infos["cost"], np.where(infos["d2"] > 0.15, 1.0, 0.0))
+            seen |= set(infos["cost"].tolist())
+    assert seen == {0.0, 1.0}
+    vec.close()
+
+
+def test_a_car_whose_d2_is_not_finite_costs_one():
+    from monorail_env.envs.reward import car_cost
+
+    assert car_cost(float("nan"), 0.6) == 1.0 and car_cost(0.61, 0.6) == 1.0 and car_cost(0.59, 0.6) == 0.0
