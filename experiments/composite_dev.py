@@ -74,8 +74,8 @@ def parse_gate(text: str) -> dict[str, Any]:
 
 def policy_run_folder(policy: str, where: Path) -> tuple[Path, str]:
     """The run folder of ``policy`` (``ppo:<folder>``, ``ppo:default``, or ``ppo:`` a checkpoint zip in
-    a run's ``checkpoints/``, which is copied into a run folder under ``where`` first) and the
-    controller that evaluates it."""
+    a run's ``checkpoints/``, which is copied into a run folder under ``where`` first; ``sac:`` alike)
+    and the controller that evaluates it."""
     algo, name = policy.split(":", 1)
     path = Path(name)
     match = CHECKPOINT.fullmatch(path.name) if path.suffix == ".zip" else None
@@ -85,7 +85,9 @@ def policy_run_folder(policy: str, where: Path) -> tuple[Path, str]:
         raise ValueError(f"--policy {policy!r}: no checkpoint {path}")
     run = path.parent.parent
     norm = path.with_name(f"{match['prefix']}_vecnormalize_{match['steps']}_steps.pkl")
-    folder = where / f"checkpoint_{match['steps']}"
+    # the algorithm and the checkpoint's own path in the name: a kept --cache never serves another run's model
+    tag = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]
+    folder = where / f"checkpoint_{algo}_{tag}_{match['steps']}"
     if not folder.is_dir():
         folder.mkdir(parents=True)
         shutil.copy(path, folder / "model.zip")
@@ -96,9 +98,15 @@ def policy_run_folder(policy: str, where: Path) -> tuple[Path, str]:
     return folder, f"{algo}:{folder}"
 
 
+def _items(text: str | None) -> list[str] | None:
+    """A comma-separated option's items, stripped, empty ones dropped (None: the option is absent)."""
+    return None if text is None else [t.strip() for t in text.split(",") if t.strip()]
+
+
 def composite_folder(source: Path, where: Path, gate: dict[str, Any] | None = None) -> Path:
     """A copy of the run folder ``source`` whose record puts the law on the lateral dampers (a record
-    with a residual option already keeps it), with ``gate`` on the residual option if given."""
+    with a residual option already keeps it), with ``gate`` on the residual option if given: it
+    replaces the folder's own gate whole (name every term the composite should keep)."""
     record = json.loads((source / "env_kwargs.json").read_text())
     per_car = dict(record.get("per_car") or {})
     residual = dict(per_car.get("residual") or COMPOSITE)
@@ -122,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--policy", default=POLICY,
                         help="ppo:<folder>, ppo:default or ppo:<run>/checkpoints/<zip> (sac: likewise)")
     parser.add_argument("--gate", action="append", default=[],
-                        help=f"a gate (JSON mapping or one of {sorted(GATE_PRESETS)}); repeatable")
+                        help=f"a gate (JSON mapping or one of {sorted(GATE_PRESETS)}), replacing the policy's own "
+                             "gate whole; repeatable")
     parser.add_argument("--envs", help="these grid ids only, e.g. MonorailLine-v1 (default: the whole grid)")
     parser.add_argument("--loads", help="these load cases only, e.g. AW3 (default: the grid's)")
     parser.add_argument("--cache", help="a folder keeping finished episodes between runs (default: none)")
@@ -136,8 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     try:
-        scenarios = evaluate.build_grid("operating-range", envs=args.envs.split(",") if args.envs else None,
-                                        loads=args.loads.split(",") if args.loads else None)
+        scenarios = evaluate.build_grid("operating-range", envs=_items(args.envs), loads=_items(args.loads))
     except ValueError as exc:
         parser.error(str(exc))
     seeds = [args.seed_base + k for k in range(args.seeds)]
@@ -149,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
         algo = args.policy.split(":", 1)[0]
         labels = {f"{algo}:{composite_folder(source, where)}": label}
         for gate in gates:
-            labels[f"{algo}:{composite_folder(source, where, gate)}"] = f"gated {label}, gate {json.dumps(gate)}"
+            labels[f"{algo}:{composite_folder(source, where, gate)}"] = (f"gated {label}, gate {json.dumps(gate)} "
+                                                                         "(replacing its own)")
         alone = [] if own_composite else [policy]
         df, _ = evaluate.evaluate(["passive", LAW, *alone, *labels], scenarios, seeds, None,
                                   args.workers, cache=JobCache(Path(args.cache) / "episodes") if args.cache else None)

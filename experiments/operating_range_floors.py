@@ -31,9 +31,11 @@ def apply_renames(paths: list[Path], frames: list[pd.DataFrame], renames: dict[s
                   file_renames: dict[Path, dict[str, str]]) -> None:
     """``load``'s renames, in place: ``renames`` in every CSV, ``file_renames[path]`` in that one only;
     a ValueError for a name no CSV (or not that CSV) has, or two controllers of one CSV named alike."""
-    for path in file_renames:
-        if path not in paths:
+    resolved = {Path(p).resolve(): p for p in paths}
+    for path in list(file_renames):
+        if Path(path).resolve() not in resolved:
             raise ValueError(f"--rename-in {path}: not one of the CSVs given")
+    file_renames = {resolved[Path(path).resolve()]: own for path, own in file_renames.items()}
     for old, new in renames.items():
         if not any((f.controller == old).any() for f in frames):
             raise ValueError(f"--rename {old}={new}: no CSV has a controller {old!r}")

@@ -36,7 +36,7 @@ def test_a_gated_composite_folder_replaces_only_the_gate(tmp_path):
     assert m.composite_folder(source, tmp_path, gate) == folder  # the same gate: the same folder
 
 
-def test_envs_and_loads_keep_that_part_of_the_grid(monkeypatch, tmp_path):
+def test_envs_and_loads_keep_that_part_of_the_grid(monkeypatch, tmp_path, capsys):
     """``--envs MonorailLine-v1 --loads AW3``: the one line scenario at crush load goes to the evaluation;
     an unknown load case stops with the parser's error naming it."""
     m = load_script("composite_dev")
@@ -59,6 +59,10 @@ def test_envs_and_loads_keep_that_part_of_the_grid(monkeypatch, tmp_path):
     assert {s.load_case for s in seen["scenarios"]} == {"AW3"} and len(seen["scenarios"]) == 11
     with pytest.raises(SystemExit):
         m.main(["--loads", "AW9", "--out", str(tmp_path / "o")])
+    assert "'AW9'" in capsys.readouterr().err
+    with pytest.raises(Stop):
+        m.main(["--envs", " MonorailLine-v1, ", "--loads", "AW3 ,", "--out", str(tmp_path / "o")])
+    assert [(s.env_id, s.load_case) for s in seen["scenarios"]] == [("MonorailLine-v1", "AW3")]
     gate = '{"load_weight": [1.0, 0.5]}'
     with pytest.raises(Stop):
         m.main(["--policy", "sac:default", "--envs", "MonorailLine-v1", "--gate", gate, "--out", str(tmp_path / "o")])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 import pytest
 from experiment_script import load_script
@@ -128,6 +130,9 @@ def test_a_rename_in_one_csv_leaves_the_others(tmp_path, capsys):
     assert out.loc["ppo:new", "d_lateral_pct"] == pytest.approx(-12.5)  # (1.75 - 2.0) / 2.0
     assert m.main([str(a), str(b), "--rename-in", str(b), "ppo:default=ppo:new", "--controllers", "ppo:new",
                    "--out", str(tmp_path / "out")]) == 0
+    relative = b.relative_to(Path.cwd()) if b.is_relative_to(Path.cwd()) else b
+    assert m.main([str(a), str(b.resolve()), "--rename-in", str(relative), "ppo:default=ppo:new", "--controllers",
+                   "ppo:new", "--out", str(tmp_path / "out2")]) == 0  # one file, however its path is written
     with pytest.raises(SystemExit):
         m.main([str(a), str(b), "--rename-in", str(b), "ppo:new=x", "--out", str(tmp_path / "out")])
     assert "that CSV has no controller 'ppo:new'" in capsys.readouterr().err

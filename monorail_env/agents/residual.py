@@ -35,7 +35,8 @@ RESIDUAL_DAMPERS = ("all", "lateral", "vertical")
 #: tighter than that radius count, cant alone not (absent: any curvature or cant); absent or
 #: false: none (and the curve keys are refused without it). ``load_weight: [w_empty, w_crush]``: a
 #: load term, each car's weight ``w_empty + (w_crush - w_empty) * p_c`` with ``p_c`` the car's
-#: passengers over its crush load (AW3; what the load-weighing valve gives, ``vehicle.layout``), both in
+#: passengers over its crush load (AW3; the layout's count, read at each reset, as a load-weighing valve
+#: would give it, ``vehicle.layout``), both in
 #: [0, 1]; absent: 1 (``[1, 0.5]`` blends the learned part half and half with the law at crush load).
 #: ``load_speed_kmh: [v_full, v_none]`` (with ``load_weight`` only): the load term acts fully at or
 #: below v_full, not at all at or above v_none, linearly between (km/h, as the speed term reads it).
@@ -133,7 +134,8 @@ class Gate:
         if self.load_weight is None:
             return np.ones_like(p)
         empty, crush = self.load_weight
-        return empty + (crush - empty) * np.clip(p, 0.0, 1.0)
+        p = np.clip(p, 0.0, 1.0)
+        return (1.0 - p) * empty + p * crush  # exactly w_empty empty and w_crush at crush load
 
     def load_speed_share(self, speed_kmh: float) -> float:
         """How much of the load term acts at ``speed_kmh``: 1 at or below v_full, 0 at or above v_none,
@@ -147,7 +149,14 @@ class Gate:
 def payload_fraction(layout: Any) -> np.ndarray:
     """Per car, its passengers over its variant's crush load (AW3): 0 empty, 1 at AW3 (``vehicle.layout``)."""
     body = layout.vehicle.car_body
-    return np.array([car.passengers / getattr(body, car.variant).passengers_aw3 for car in layout.cars])
+    out = []
+    for car in layout.cars:
+        crush = getattr(body, car.variant).passengers_aw3
+        if crush <= 0:
+            raise ValueError(f"vehicle car_body.{car.variant}.passengers_aw3 = {crush}: the gate's load_weight needs "
+                             "a crush load > 0 passengers")
+        out.append(car.passengers / crush)
+    return np.array(out)
 
 
 def _is_lateral(action_name: str) -> bool:
@@ -172,8 +181,8 @@ class LawResidual:
 
     With a ``gate`` (``GATE_KEYS``), car c's dampers of ``residual_dampers`` get
     ``g_c * (the action above) + (1 - g_c) * (the law's own action there)``, with
-    ``g_c = speed_weight * (1 - curve_weight_c) * load_c`` in [0, 1] per step (``load_c`` the load term
-    as much of it as acts at the speed): g = 1 is the action above
+    ``g_c = speed_weight * (1 - curve_weight_c) * (1 - share * (1 - load_weight_c))`` in [0, 1] per step
+    (``share`` how much of the load term acts at the speed): g = 1 is the action above
     exactly, g = 0 the law on every damper."""
 
     def __init__(self, env: gym.Env, law: str = "skyhook", residual_scale: float = 0.5,

@@ -332,7 +332,7 @@ class PerCarVecEnv(VecEnv):
             self._lengths[rows] += 1
             car_infos = []
             d2, d2_twin = info["d2"], info.get("baseline_d2")
-            threshold = env.unwrapped.settings.d2_threshold
+            threshold = env.settings.d2_threshold
             for c in range(self.n_cars):
                 # for a constraint on D2 (agents/constrained.py); the car's CMDP cost (reward.car_cost)
                 ci: dict[str, Any] = {"car": c, "d2": float(d2[c]), "cost": car_cost(float(d2[c]), threshold)}

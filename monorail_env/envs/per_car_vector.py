@@ -125,7 +125,7 @@ class PerCarVectorEnv(gym.vector.VectorEnv):
             rewards[rows] = car_rewards(self.trains[i], info, self.comfort_point_power)
             terminated[rows], truncated[rows] = bool(term), bool(trunc)
             per = self._train_obs(i, o)
-            threshold = self.trains[i].unwrapped.settings.d2_threshold
+            threshold = self.trains[i].settings.d2_threshold
             car_infos = [self._car_info(c, info, bool(term or trunc), threshold) for c in range(n)]
             self._ended[i] = bool(term or trunc)
             if self._ended[i] and self.autoreset_mode == AutoresetMode.SAME_STEP:

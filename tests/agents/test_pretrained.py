@@ -86,7 +86,8 @@ def test_a_derived_folder_is_its_source_with_settings_pinned(folder, source, whe
 def test_the_default_policies_ride_better_than_passive_on_an_unseen_beam(algo, speed_kmh, load_case):
     """``ppo:default`` and ``sac:default`` against passive on the same short beam (a seed no study used),
     empty at line speed and at crush load at 50 km/h (where the gate's load term blends in the law):
-    both Sperling indices below passive's (held out over 20 s: about −11 / −7 % and −9 / −7 %), so a
+    both Sperling indices below passive's (on the held-out grids' 20 s episodes about −11 / −7 % and
+    −9 / −7 %; here 5 s, −5 … −10 %), so a
     mis-copied model, a broken gate or a wrong default fails here."""
     scenario = Scenario("MonorailTrain-v1", speed_kmh, "B", load_case)
     seed, duration_s = 6_390_001, 5.0
@@ -96,3 +97,31 @@ def test_the_default_policies_ride_better_than_passive_on_an_unseen_beam(algo, s
         ride = [np.mean([r[axis] for r in rows]) for rows in (passive, policy)]
         assert np.isfinite(ride).all()
         assert ride[1] < ride[0], (axis, ride)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_the_defaults_gate_gives_each_car_its_load_weight(algo):
+    """The shipped defaults bound as ``monorail evaluate`` binds them: after one step at 50 km/h (below
+    the load term's 65 km/h) the gate's per-car weight is 0.5 at crush load and 1 empty (the speed term
+    is 1 above 40 km/h, a straight has no curve term), so a folder whose gate lost its load term fails."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    from monorail_env.agents import evaluate as ev
+
+    for load_case, weight in (("AW3", 0.5), ("AW0", 1.0)):
+        scenario = Scenario("MonorailTrain-v1", 50.0, "B", load_case)
+        controller = f"{algo}:default"
+        env_id, kwargs = ev._env_kwargs(controller, scenario, 0.2)
+        spec = dataclasses.replace(gym.spec(env_id), entry_point=ev.TRACK_PREVIEW_ENTRY_POINT) \
+            if ev._line_policy_off_line(controller, env_id) else f"monorail_env:{env_id}"
+        env = gym.make(spec, max_episode_steps=-1, **kwargs)
+        try:
+            obs, _ = env.reset(seed=6_390_002)
+            policy = ev._load_policy(controller)
+            policy.bind(env)
+            policy.predict(obs)
+            np.testing.assert_array_equal(policy._base.gate_weight, np.full(4, weight))
+        finally:
+            env.close()

@@ -301,9 +301,11 @@ def test_the_load_term_blends_each_car_by_its_payload(load_case):
     variants = [car.variant for car in env.unwrapped.simulator.layout.cars]
     fraction = np.array([1.0 if load_case == "AW3" else body[v]["seats"] / body[v]["passengers_aw3"]
                          for v in variants])
+    cars = _car_of_action(env)
+    env.close()
     g_car = 0.9 + (0.2 - 0.9) * fraction
     action, law, residual, _ = _ride({"load_weight": [0.9, 0.2]}, load_case=load_case)
-    g = g_car[_car_of_action(env)]
+    g = g_car[cars]
     vertical = ~_lateral()
     expected = g[vertical] * np.clip(residual[:, vertical], -1, 1) + (1 - g[vertical]) * law[:, vertical]
     np.testing.assert_allclose(action[:, vertical], expected, rtol=1e-6, atol=1e-7)
@@ -318,6 +320,24 @@ def test_the_load_term_leaves_an_empty_train_to_its_learned_part():
     np.testing.assert_array_equal(_ride({"load_weight": [1.0, 0.0]})[0], _ride(None)[0])
     action, law, *_ = _ride({"load_weight": [1.0, 0.0]}, load_case="AW3")
     np.testing.assert_array_equal(action, law)
+
+
+def test_a_reset_to_another_load_case_reads_the_payload_again():
+    """One env reset from AW0 to AW3 (a reset option, as the line's windows draw loads): the gate's
+    weight follows, 1 empty and w_crush at crush load, once the combiner is reset after the env."""
+    from monorail_env.agents.residual import LawResidual
+
+    env = _gate_env()
+    obs, _ = env.reset(seed=6)
+    combiner = LawResidual(env, full_width=True, gate={"load_weight": [1.0, 0.25]}, **COMPOSITE)
+    residual = np.zeros(len(env.unwrapped.action_names))
+    combiner.combined_action(obs, residual)
+    np.testing.assert_array_equal(combiner.gate_weight, 1.0)
+    obs, _ = env.reset(seed=6, options={"load_case": "AW3"})
+    combiner.reset()
+    combiner.combined_action(obs, residual)
+    np.testing.assert_array_equal(combiner.gate_weight, 0.25)
+    env.close()
 
 
 def test_the_load_term_fades_with_speed_between_its_two_speeds():
@@ -336,8 +356,8 @@ def test_the_load_term_fades_with_speed_between_its_two_speeds():
     below = {"load_weight": [1.0, 0.2], "load_speed_kmh": [5.0, 10.0]}
     np.testing.assert_array_equal(_ride(below, load_case="AW3")[0], _ride(None, load_case="AW3")[0])
     above = {"load_weight": [1.0, 0.2], "load_speed_kmh": [100.0, 200.0]}
-    np.testing.assert_allclose(_ride(above, load_case="AW3")[0], _ride({"load_weight": [1.0, 0.2]}, load_case="AW3")[0],
-                               rtol=1e-6, atol=1e-7)
+    unbanded = _ride({"load_weight": [1.0, 0.2]}, load_case="AW3")[0]
+    np.testing.assert_array_equal(_ride(above, load_case="AW3")[0], unbanded)
 
 
 @pytest.mark.parametrize(("gate", "match"), [
@@ -370,3 +390,19 @@ def test_the_load_term_fades_with_speed_between_its_two_speeds():
 def test_a_bad_gate_is_refused_by_name(gate, match):
     with pytest.raises(ValueError, match=match):
         _per_car_venv({**COMPOSITE, "gate": gate})
+
+
+def test_the_payload_fraction_needs_a_crush_load():
+    """A car variant without crush passengers cannot carry a load term: refused by name, not a
+    ZeroDivisionError; a loaded car's fraction is its passengers over that count."""
+    from types import SimpleNamespace
+
+    from monorail_env.agents.residual import payload_fraction
+
+    body = SimpleNamespace(head=SimpleNamespace(passengers_aw3=200), middle=SimpleNamespace(passengers_aw3=0))
+    cars = [SimpleNamespace(variant="head", passengers=50)]
+    np.testing.assert_array_equal(payload_fraction(SimpleNamespace(vehicle=SimpleNamespace(car_body=body), cars=cars)),
+                                  [0.25])
+    cars.append(SimpleNamespace(variant="middle", passengers=0))
+    with pytest.raises(ValueError, match=r"car_body.middle.passengers_aw3 = 0: the gate's load_weight needs"):
+        payload_fraction(SimpleNamespace(vehicle=SimpleNamespace(car_body=body), cars=cars))
