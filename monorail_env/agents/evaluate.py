@@ -425,10 +425,22 @@ def run_episode(controller: str, scenario: Scenario, seed: int, duration_s: floa
         return _run_episode(controller, scenario, seed, duration_s, record_psd, gains, env_kwargs)
 
 
-def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: float, record_psd: bool,
-                 gains: dict[str, dict[str, float]] | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+def episode_env(controller: str, env_id: str, kwargs: dict[str, Any]) -> Any:
+    """The env an episode of ``controller`` (unguarded) runs on: ``env_id`` with ``kwargs``
+    (``_env_kwargs``), no time limit; a line policy off the line on that track with the line's route
+    observations (``TRACK_PREVIEW_ENTRY_POINT``)."""
     import gymnasium as gym
 
+    import monorail_env  # noqa: F401 - registers the ids gym.spec reads
+
+    spec: Any = f"monorail_env:{env_id}"
+    if _line_policy_off_line(controller, env_id):
+        spec = dataclasses.replace(gym.spec(env_id), entry_point=TRACK_PREVIEW_ENTRY_POINT)
+    return gym.make(spec, max_episode_steps=-1, **kwargs)
+
+
+def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: float, record_psd: bool,
+                 gains: dict[str, dict[str, float]] | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     import monorail_env  # noqa: F401
 
     from . import fixed
@@ -440,10 +452,7 @@ def _run_episode(controller: str, scenario: Scenario, seed: int, duration_s: flo
     if owned:
         raise ValueError(f"env_kwargs: {owned[0]!r} is the scenario's (Scenario and duration_s set it)")
     kwargs.update(extra or {})
-    spec: Any = f"monorail_env:{env_id}"
-    if _line_policy_off_line(inner, env_id):
-        spec = dataclasses.replace(gym.spec(env_id), entry_point=TRACK_PREVIEW_ENTRY_POINT)
-    env = gym.make(spec, max_episode_steps=-1, **kwargs)
+    env = episode_env(inner, env_id, kwargs)
     try:
         obs, reset_info = env.reset(seed=seed)  # a line: the window start drawn from the seed alone
         if fixed.is_fixed(inner):

@@ -104,19 +104,12 @@ def test_the_defaults_gate_gives_each_car_its_load_weight(algo):
     """The shipped defaults bound as ``monorail evaluate`` binds them: after one step at 50 km/h (below
     the load term's 65 km/h) the gate's per-car weight is 0.5 at crush load and 1 empty (the speed term
     is 1 above 40 km/h, a straight has no curve term), so a folder whose gate lost its load term fails."""
-    import dataclasses
-
-    import gymnasium as gym
-
     from monorail_env.agents import evaluate as ev
 
     for load_case, weight in (("AW3", 0.5), ("AW0", 1.0)):
         scenario = Scenario("MonorailTrain-v1", 50.0, "B", load_case)
         controller = f"{algo}:default"
-        env_id, kwargs = ev._env_kwargs(controller, scenario, 0.2)
-        spec = dataclasses.replace(gym.spec(env_id), entry_point=ev.TRACK_PREVIEW_ENTRY_POINT) \
-            if ev._line_policy_off_line(controller, env_id) else f"monorail_env:{env_id}"
-        env = gym.make(spec, max_episode_steps=-1, **kwargs)
+        env = ev.episode_env(controller, *ev._env_kwargs(controller, scenario, 0.2))
         try:
             obs, _ = env.reset(seed=6_390_002)
             policy = ev._load_policy(controller)
