@@ -18,22 +18,33 @@ episodic return of the episodes that ended in that update, all cars counted. The
 car's comfort against its train's passive twin on the same beam (0: as comfortable as the passive
 suspension, positive: better), so the first updates' randomly exploring policy starts below 0.
 
-Run recorded in experiments/results/cleanrl_ppo_per_car_s0.csv (2-core VM shared with other jobs,
-under ``nice``):
+After training it rides ``--eval-episodes`` trains (one per seed from ``--eval-seed``, ``--eval-duration``
+s each) with the policy's mean action and with action 0 (the passive damper) on the same beams, and
+writes each car's Sperling indices and D2 maximum to ``<out>_eval.csv`` (and the policy to ``<out>.pt``).
 
-    nice -n 19 python experiments/cleanrl_ppo_per_car.py --seed 0 --total-timesteps 150000 \\
+Runs recorded in experiments/results/ (2-core VM shared with other jobs):
+
+    python experiments/cleanrl_ppo_per_car.py --seed 0 --total-timesteps 1200000 \
+        --out experiments/results/cleanrl_ppo_per_car_1200k_s0.csv
+
+seed 0, 583 updates (1 198 648 car-steps: the 300 k train steps of the project's per-car recipe),
+2 056 s of training beside two or three other runs (2 143 s with the evaluation; 2026-12-25). On the
+held-out seeds 2 000 000-07 at 80 km/h, class B, AW0 (20 s): lateral Sperling 2.451 against
+passive's 2.601 (-5.8 %), vertical 3.102 against 3.301 (-6.0 %); the largest D2 0.503 (passive
+0.446). docs/learning.md, "Through the registry", compares it with the recipe.
+
+    nice -n 19 python experiments/cleanrl_ppo_per_car.py --seed 0 --total-timesteps 150000 \
         --out experiments/results/cleanrl_ppo_per_car_s0.csv
 
-seed 0, 72 updates of 2056 samples (148,032 car-steps, 37,008 steps of each of 2 trains), 468 s wall
-(2026-12-23, load average 7-11 on the 2 cores). Mean episodic return of a car's 2.56 s episode:
--1206 in updates 1-2 (the initial policy, action std 1.0), -679 over updates 1-10, +589 over
-updates 63-72 (action std 0.81). A short training run: the curve shows the loop learns on the id;
-the policy is not evaluated here (Sperling indices against the passive train: ``monorail evaluate``).
+the first, short run (before the evaluation existed): 72 updates (148,032 car-steps), 468 s wall
+(2026-12-23, load average 7-11). Mean episodic return of a car's 2.56 s episode: -1206 in updates
+1-2, +589 over updates 63-72.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import csv
 import os
 import random
@@ -68,7 +79,14 @@ def parse_args() -> argparse.Namespace:
     p.add_argument("--vf-coef", type=float, default=0.5)
     p.add_argument("--max-grad-norm", type=float, default=0.5)
     p.add_argument("--out", type=Path, default=Path("experiments/results/cleanrl_ppo_per_car.csv"))
+    p.add_argument("--eval-episodes", type=int, default=8,
+                   help="trains ridden after training by the policy's mean action and by passive (action 0)")
+    p.add_argument("--eval-seed", type=int, default=2_000_000, help="the first evaluation train's seed")
+    p.add_argument("--eval-duration", type=float, default=20.0, help="s, each evaluation episode")
     args = p.parse_args()
+    if args.eval_episodes < 0 or args.eval_duration <= 0:
+        p.error(f"--eval-episodes {args.eval_episodes} / --eval-duration {args.eval_duration}: "
+                "need at least 0 episodes of a positive duration")
     args.num_steps = int(round(args.episode_duration / CTRL_DT_S)) + 1  # an episode and its reset step
     args.batch_size = args.num_envs * args.num_steps
     args.minibatch_size = args.batch_size // args.num_minibatches
@@ -88,6 +106,45 @@ def make_env(args: argparse.Namespace) -> gym.vector.VectorEnv:
     envs = gym.wrappers.vector.NormalizeReward(envs, gamma=args.gamma)
     envs = gym.wrappers.vector.TransformReward(envs, lambda r: np.clip(r, -10, 10))
     return envs
+
+
+EVAL_FIELDS = ["controller", "seed", "car", "sperling_lateral", "sperling_vertical", "d2_max"]
+
+
+def frozen_normalizer(envs: gym.vector.VectorEnv) -> gym.wrappers.vector.NormalizeObservation:
+    """The training stack's observation normaliser (its running statistics)."""
+    env = envs
+    while not isinstance(env, gym.wrappers.vector.NormalizeObservation):
+        env = env.env
+    return env
+
+
+def ride(args: argparse.Namespace, agent: Agent | None, obs_rms, seed: int) -> list[dict]:
+    """One train (n_cars sub-envs) for one episode: the agent's mean action on observations
+    normalised with the training statistics (frozen), or action 0 (the passive damper) for None;
+    each car's Sperling indices and D2 maximum from the episode's end."""
+    envs = gym.make_vec(ENV_ID, num_envs=4, episode_duration=args.eval_duration, num_threads=args.num_threads)
+    envs = gym.wrappers.vector.ClipAction(envs)
+    norm = gym.wrappers.vector.NormalizeObservation(envs)
+    norm.obs_rms, norm.update_running_mean = copy.deepcopy(obs_rms), False
+    envs = gym.wrappers.vector.TransformObservation(norm, lambda obs: np.clip(obs, -10, 10))
+    obs, _ = envs.reset(seed=seed)
+    rows, done = [], np.zeros(envs.num_envs, dtype=bool)
+    while not done.all():
+        if agent is None:
+            action = np.zeros((envs.num_envs, *envs.single_action_space.shape), dtype=np.float32)
+        else:
+            with torch.no_grad():
+                action = agent.actor_mean(torch.Tensor(obs)).numpy()
+        obs, _, terminations, truncations, infos = envs.step(action)
+        ended = np.logical_or(terminations, truncations) & ~done
+        for c in np.nonzero(ended)[0]:
+            summary = infos["episode_summary"]
+            rows.append({"controller": "passive" if agent is None else "cleanrl_ppo", "seed": seed,
+                         "car": int(infos["car"][c]), **{k: float(summary[k][c]) for k in EVAL_FIELDS[3:]}})
+        done |= ended
+    envs.close()
+    return rows
 
 
 def layer_init(layer: nn.Linear, std: float = np.sqrt(2), bias_const: float = 0.0) -> nn.Linear:
@@ -238,11 +295,32 @@ def main() -> None:  # noqa: C901 - CleanRL's loop, kept in one piece
               f"episodes {row['episodes']} return {row['episodic_return_mean']:.3f} "
               f"std(action) {row['action_std']:.3f} kl {row['approx_kl']:.4f}", flush=True)
 
+    obs_rms = copy.deepcopy(frozen_normalizer(envs).obs_rms)
     envs.close()
     first = [r["episodic_return_mean"] for r in rows[:10] if r["episodes"]]
     last = [r["episodic_return_mean"] for r in rows[-10:] if r["episodes"]]
     print(f"mean episodic return, first {len(first)} updates {np.mean(first):.3f}, last {len(last)} updates "
           f"{np.mean(last):.3f}; {time.time() - start:.0f} s; curve in {args.out}")
+    torch.save({"agent": agent.state_dict(), "obs_mean": obs_rms.mean, "obs_var": obs_rms.var,
+                "args": vars(args)}, args.out.with_suffix(".pt"))
+    if args.eval_episodes:
+        evaluation = []
+        for k in range(args.eval_episodes):
+            evaluation += ride(args, agent, obs_rms, args.eval_seed + k) + ride(args, None, obs_rms, args.eval_seed + k)
+        path = args.out.with_name(args.out.stem + "_eval.csv")
+        tmp = path.with_suffix(".csv.tmp")
+        with tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=EVAL_FIELDS)
+            w.writeheader()
+            w.writerows(evaluation)
+        os.replace(tmp, path)
+        mean = {c: {k: np.mean([r[k] for r in evaluation if r["controller"] == c]) for k in EVAL_FIELDS[3:]}
+                for c in ("cleanrl_ppo", "passive")}
+        print(f"{args.eval_episodes} trains of {args.eval_duration:g} s, seeds {args.eval_seed}...: Sperling "
+              + ", ".join(f"{k.split('_')[1]} {mean['cleanrl_ppo'][k]:.3f} against passive's {mean['passive'][k]:.3f} "
+                          f"({100 * (mean['cleanrl_ppo'][k] / mean['passive'][k] - 1):+.1f} %)"
+                          for k in ("sperling_lateral", "sperling_vertical"))
+              + f"; D2 max {mean['cleanrl_ppo']['d2_max']:.3f} ({mean['passive']['d2_max']:.3f}); rows in {path}")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """experiments/cleanrl_ppo_per_car.py, the single-file PPO on the registered per-car VectorEnv: a
 two-update run of its whole loop (two trains' cars as sub-envs, 0.1 s episodes) writes its learning
-curve whole, one finite row per update with every car's episode counted."""
+curve whole, one finite row per update with every car's episode counted, and its evaluation rides
+passive on the same beams as ``monorail evaluate`` does."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import sys
 
 import numpy as np
 import pandas as pd
+import pytest
 from experiment_script import load_script
 
 
@@ -16,7 +18,8 @@ def test_two_updates_run_the_loop_and_write_the_curve(tmp_path, monkeypatch):
     out = tmp_path / "curve.csv"
     # 0.1 s episodes: 10 control steps and the reset step, 11 x 8 cars = 88 samples per update
     monkeypatch.setattr(sys, "argv", ["cleanrl_ppo_per_car.py", "--total-timesteps", "176", "--episode-duration", "0.1",
-                                      "--num-minibatches", "4", "--update-epochs", "2", "--out", str(out)])
+                                      "--num-minibatches", "4", "--update-epochs", "2", "--out", str(out),
+                                      "--eval-episodes", "1", "--eval-seed", "2000000", "--eval-duration", "0.3"])
     m.main()
     curve = pd.read_csv(out)
     assert list(curve.iteration) == [1, 2] and list(curve.global_step) == [88, 176]
@@ -25,3 +28,22 @@ def test_two_updates_run_the_loop_and_write_the_curve(tmp_path, monkeypatch):
     numeric = curve[["episodic_return_mean", "value_loss", "policy_loss", "approx_kl", "action_std"]].to_numpy()
     assert np.isfinite(numeric).all()
     assert curve.learning_rate.iloc[1] < curve.learning_rate.iloc[0]  # annealed
+    # the evaluation: each car of one train, the policy and passive (action 0) on the same beam
+    ev = pd.read_csv(tmp_path / "curve_eval.csv")
+    expected = sorted((c, k) for c in ("cleanrl_ppo", "passive") for k in range(4))
+    assert sorted(zip(ev.controller, ev.car, strict=True)) == expected
+    assert np.isfinite(ev[["sperling_lateral", "sperling_vertical", "d2_max"]].to_numpy()).all()
+    # passive's beam is the registry's MonorailTrain-v1 with this seed: its whole train, action 0 throughout
+    import gymnasium as gym
+
+    train = gym.make("monorail_env:MonorailTrain-v1", episode_duration=0.3)
+    train.reset(seed=2_000_000)
+    ended = False
+    while not ended:
+        _, _, terminated, truncated, info = train.step(np.zeros(train.action_space.shape, dtype=np.float32))
+        ended = terminated or truncated
+    train.close()
+    passive = ev[ev.controller == "passive"].sort_values("car")
+    for key in ("sperling_lateral", "sperling_vertical", "d2_max"):
+        assert passive[key].to_numpy() == pytest.approx(info["episode_summary"][key], rel=1e-9)
+    assert (tmp_path / "curve.pt").is_file()

@@ -557,13 +557,14 @@ Job = tuple[str, Scenario, int, float, bool]
 
 def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int], duration_s: float | None,
              workers: int, progress: bool = True, cache: Any = None, engine: str = "local",
-             address: str | None = None) -> tuple[pd.DataFrame, dict[str, Any]]:
+             address: str | None = None, psd: bool = True) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Every (controller, scenario, seed) episode where the controller applies (``run_env_id``;
     the others are reported and skipped), each episode once however many scenarios map onto it;
     ``duration_s`` None: each scenario's ``own_duration_s``. Episodes run on ``engine``
     (``analysis.engines``: "local" on ``workers`` processes, or "dask"); with a ``resume.JobCache``,
     finished episodes are taken from it and new ones stored in it as they finish, so an interrupted
-    run can resume."""
+    run can resume. ``psd``: one more episode per controller (the first scenario and seed) records
+    the traces the PSD plots need; False: none, and no traces."""
     from ..analysis.engines import run_cached
 
     grid_jobs: list[tuple[Scenario, Job]] = []  # (the grid's scenario, the episode that answers it)
@@ -588,7 +589,7 @@ def evaluate(controllers: list[str], scenarios: list[Scenario], seeds: list[int]
         if _policy_kind(inner):
             _warn_outside_training(inner, runs[ctrl])
     psd_jobs = []
-    if scenarios:
+    if scenarios and psd:
         psd_sc = scenarios[0]
         psd_dur = own_duration_s(psd_sc.env_id, psd_sc.speed_kmh) if duration_s is None else float(duration_s)
         for ctrl in controllers:

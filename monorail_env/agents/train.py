@@ -343,6 +343,25 @@ def latest_checkpoint(folder: Path, prefix: str) -> tuple[Path, int] | None:
     return (found[-1][1], found[-1][0]) if found else None
 
 
+def run_checkpoints(run: str | os.PathLike[str], final_steps: int | None = None) -> dict[int, tuple[Path, Path]]:
+    """Every saved policy of a ``train`` run folder by its train steps (the count of ``--timesteps``
+    and of ``learning_curve.csv``): its checkpoints and the final ``model.zip`` (at ``final_steps``,
+    by default the run's ``train_info.json`` timesteps), each as (model, VecNormalize statistics; the
+    latter may be absent). Checkpoints count SB3 timesteps, for one agent per car cars x train steps."""
+    run = Path(run)
+    info = json.loads((run / "train_info.json").read_text())
+    record = json.loads((run / "env_kwargs.json").read_text())
+    default_cars = 1 if info["env_id"].startswith("MonorailSingleCar") else 4
+    n_cars = int(record.get("env_kwargs", {}).get("n_cars", default_cars)) if record.get("per_car") else 1
+    saved = {}
+    if (run / "model.zip").is_file():
+        saved[int(info["timesteps"]) if final_steps is None else int(final_steps)] = (
+            run / "model.zip", run / "vecnormalize.pkl")
+    for sb3_steps, path, norm in saved_checkpoints(run / "checkpoints", f"{info['algo']}_{info['env_id']}"):
+        saved[sb3_steps // n_cars] = (path, norm)  # a checkpoint at the final step is the final model
+    return dict(sorted(saved.items()))
+
+
 #: Files of a run folder that a policy needs (``load_policy``), besides its model and statistics.
 RUN_RECORD_FILES = ("env_kwargs.json", "train_info.json")
 
@@ -363,19 +382,10 @@ def select_checkpoint(run: str | os.PathLike[str], out: str | os.PathLike[str],
     curve = pd.read_csv(run / "learning_curve.csv")
     if metric not in curve.columns:
         raise ValueError(f"metric = {metric!r}: not a learning_curve.csv column; columns are {list(curve.columns)}")
-    info = json.loads((run / "train_info.json").read_text())
-    prefix = f"{info['algo']}_{info['env_id']}"
     per_step = curve.groupby("timesteps")[metric].mean()
     final = int(per_step.index.max())
     d2_per_step = _d2_per_step(curve, max_d2)
-    # checkpoints count SB3 timesteps: for one agent per car, cars x train steps
-    record = json.loads((run / "env_kwargs.json").read_text())
-    default_cars = 1 if info["env_id"].startswith("MonorailSingleCar") else 4
-    n_cars = int(record.get("env_kwargs", {}).get("n_cars", default_cars)) if record.get("per_car") else 1
-    saved = {final: (run / "model.zip", run / "vecnormalize.pkl")}
-    for sb3_steps, path, norm in saved_checkpoints(run / "checkpoints", prefix):
-        if sb3_steps // n_cars in per_step.index:
-            saved[sb3_steps // n_cars] = (path, norm)
+    saved = {steps: files for steps, files in run_checkpoints(run, final).items() if steps in per_step.index}
     if max_d2 is not None:
         saved = {k: v for k, v in saved.items() if d2_per_step[k] <= max_d2}
         if not saved:

@@ -235,3 +235,21 @@ def test_dask_engine_runs_the_grid_and_a_rerun_resumes_from_the_cache(tmp_path, 
     monkeypatch.setattr(ev, "_job", no_run)
     again, _ = ev.evaluate(["passive"], sc, [2_000_001], 1.0, 1, progress=False, cache=cache)
     pd.testing.assert_frame_equal(again, df)
+
+
+def test_without_psd_no_trace_episode_runs(monkeypatch):
+    """``psd=False``: exactly the grid's episodes (one per controller, scenario and seed), no traces."""
+    calls = []
+
+    def fake(controller, scenario, seed, duration_s, record_psd, gains, env_kwargs=None):
+        calls.append((controller, seed, record_psd))
+        return {"rows": [], "trace": None, "dt": 0.0}
+
+    monkeypatch.setattr(ev, "_run_episode", fake)
+    scenarios = [Scenario("MonorailTrain-v0", 80.0, "B", "AW0")]
+    df, traces = ev.evaluate(["passive", "modal_skyhook"], scenarios, [1, 2], 1.0, 1, progress=False, psd=False)
+    assert traces == {} and sorted(calls) == [("modal_skyhook", 1, False), ("modal_skyhook", 2, False),
+                                              ("passive", 1, False), ("passive", 2, False)]
+    calls.clear()
+    _, traces = ev.evaluate(["passive"], scenarios, [1, 2], 1.0, 1, progress=False)
+    assert set(traces) == {"passive"} and ("passive", 1, True) in calls and len(calls) == 3

@@ -69,3 +69,21 @@ def test_a_d2_ceiling_leaves_out_the_steps_above_it(tmp_path):
         select_checkpoint(run, tmp_path / "none", max_d2=0.3)
     with pytest.raises(ValueError, match="max_d2"):
         select_checkpoint(run, tmp_path / "bad", max_d2=float("nan"))
+
+
+@pytest.mark.parametrize("per_car", [True, False])
+def test_a_runs_saved_policies_are_listed_by_train_steps(tmp_path, per_car):
+    """Checkpoints count SB3 steps (cars x train steps for one agent per car); the final model sits at
+    train_info's timesteps, a checkpoint at the same step taking its place."""
+    from monorail_env.agents.train import run_checkpoints
+
+    run = _run(tmp_path, per_car)
+    info = json.loads((run / "train_info.json").read_text())
+    (run / "train_info.json").write_text(json.dumps({**info, "timesteps": 150_000}))
+    saved = run_checkpoints(run)
+    assert list(saved) == [50_000, 100_000, 150_000]
+    assert saved[50_000][0].read_text() == "model 50000" and saved[50_000][1].read_text() == "norm 50000"
+    assert saved[150_000] == (run / "model.zip", run / "vecnormalize.pkl")
+    assert list(run_checkpoints(run, final_steps=175_000)) == [50_000, 100_000, 175_000]
+    (run / "model.zip").unlink()
+    assert list(run_checkpoints(run)) == [50_000, 100_000]

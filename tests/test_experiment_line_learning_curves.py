@@ -1,0 +1,70 @@
+"""experiments/line_learning_curves.py: which saved steps it rides, the checkpoint folders it writes,
+and that every curve point is the policy saved at that step (checked against the same policies run
+as references from their own folders)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pandas as pd
+import pytest
+from experiment_script import load_script
+
+from monorail_env.agents.train import PRETRAINED_DIR
+
+#: Two shipped policies with the same observation and action: the 0.7.0 line PPO and its fine-tune.
+FIRST, SECOND = "ppo_per_car_MonorailLine-v1", "ppo_per_car_relative_MonorailLine-v1"
+
+
+def test_the_chosen_steps_are_evenly_spaced_and_keep_the_last():
+    m = load_script("line_learning_curves")
+    steps = [25_000 * k for k in range(1, 13)]
+    assert m.chosen_steps(steps, 20) == steps
+    assert m.chosen_steps(steps, 1) == [300_000]
+    picked = m.chosen_steps(steps, 6)
+    assert picked[-1] == 300_000 and picked[0] == 25_000 and len(picked) == 6 and picked == sorted(picked)
+    with pytest.raises(ValueError, match="--points = 0"):
+        m.chosen_steps(steps, 0)
+
+
+def test_a_group_names_run_folders_and_anything_else_is_refused(tmp_path):
+    m = load_script("line_learning_curves")
+    run = PRETRAINED_DIR / FIRST
+    assert m.parse_group(f"PPO={run},{run}") == ("PPO", [run, run])
+    with pytest.raises(ValueError, match="write NAME=run_folder"):
+        m.parse_group(str(run))
+    with pytest.raises(ValueError, match="not a run folder of monorail train"):
+        m.parse_group(f"PPO={tmp_path}")
+
+
+@pytest.mark.slow
+def test_each_curve_point_is_the_policy_saved_at_that_step(tmp_path):
+    """A run folder whose checkpoint is one policy and whose final model is another: the curve's two
+    points must equal, episode for episode, those two policies run from their own folders."""
+    m = load_script("line_learning_curves")
+    first, second = PRETRAINED_DIR / FIRST, PRETRAINED_DIR / SECOND
+    run = tmp_path / "run"
+    shutil.copytree(first, run)
+    assert json.loads((run / "train_info.json").read_text())["timesteps"] == 600_000
+    (run / "checkpoints").mkdir()
+    # 100 train steps x 4 cars: SB3's count in a per-car checkpoint's name
+    shutil.copy(second / "model.zip", run / "checkpoints" / "ppo_MonorailLine-v1_400_steps.zip")
+    shutil.copy(second / "vecnormalize.pkl", run / "checkpoints" / "ppo_MonorailLine-v1_vecnormalize_400_steps.pkl")
+    out = tmp_path / "out"
+    assert m.main(["--group", f"G={run}", "--reference", f"ppo:{first}", "--reference", f"ppo:{second}",
+                   "--seeds", "1", "--loads", "AW0", "--workers", "2", "--cache", str(tmp_path / "cache"),
+                   "--out", str(out)]) == 0
+    curves = pd.read_csv(out / "curves.csv").set_index("steps")
+    refs = pd.read_csv(out / "references.csv").set_index("controller")
+    assert list(curves.index) == [100, 600_000]
+    cols = ["d_lateral_pct", "d_vertical_pct", "d_d2_max"]
+    assert curves.loc[100, cols].tolist() == refs.loc[f"ppo:{second}", cols].tolist()
+    assert curves.loc[600_000, cols].tolist() == refs.loc[f"ppo:{first}", cols].tolist()
+    assert curves.loc[100, "d_lateral_pct"] != curves.loc[600_000, "d_lateral_pct"]  # two different policies
+    # the paired change, recomputed from the episodes written beside it
+    ev = pd.read_csv(out / "evaluation.csv")
+    mean = ev.groupby("controller")["sperling_lateral"].mean()
+    ckpt = next(c for c in mean.index if c.endswith("/100"))
+    assert curves.loc[100, "d_lateral_pct"] == pytest.approx(100 * (mean[ckpt] / mean["passive"] - 1))
+    assert {"curves.png", "curves.md", "references.csv"} <= {p.name for p in out.iterdir()}
