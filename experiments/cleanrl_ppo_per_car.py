@@ -84,9 +84,12 @@ def parse_args() -> argparse.Namespace:
     p.add_argument("--eval-seed", type=int, default=2_000_000, help="the first evaluation train's seed")
     p.add_argument("--eval-duration", type=float, default=20.0, help="s, each evaluation episode")
     args = p.parse_args()
-    if args.eval_episodes < 0 or args.eval_duration <= 0:
-        p.error(f"--eval-episodes {args.eval_episodes} / --eval-duration {args.eval_duration}: "
-                "need at least 0 episodes of a positive duration")
+    if args.eval_episodes < 0:
+        p.error(f"--eval-episodes {args.eval_episodes}: must be >= 0 (0: no evaluation)")
+    if not (np.isfinite(args.eval_duration) and args.eval_duration > 0):
+        p.error(f"--eval-duration {args.eval_duration}: must be a finite number of seconds > 0")
+    if args.eval_seed < 0:
+        p.error(f"--eval-seed {args.eval_seed}: must be >= 0")
     args.num_steps = int(round(args.episode_duration / CTRL_DT_S)) + 1  # an episode and its reset step
     args.batch_size = args.num_envs * args.num_steps
     args.minibatch_size = args.batch_size // args.num_minibatches
@@ -139,6 +142,8 @@ def ride(args: argparse.Namespace, agent: Agent | None, obs_rms, seed: int) -> l
         obs, _, terminations, truncations, infos = envs.step(action)
         ended = np.logical_or(terminations, truncations) & ~done
         for c in np.nonzero(ended)[0]:
+            if not infos["_episode_summary"][c]:
+                raise RuntimeError(f"car sub-env {c}: its episode ended without an episode summary")
             summary = infos["episode_summary"]
             rows.append({"controller": "passive" if agent is None else "cleanrl_ppo", "seed": seed,
                          "car": int(infos["car"][c]), **{k: float(summary[k][c]) for k in EVAL_FIELDS[3:]}})
@@ -301,8 +306,11 @@ def main() -> None:  # noqa: C901 - CleanRL's loop, kept in one piece
     last = [r["episodic_return_mean"] for r in rows[-10:] if r["episodes"]]
     print(f"mean episodic return, first {len(first)} updates {np.mean(first):.3f}, last {len(last)} updates "
           f"{np.mean(last):.3f}; {time.time() - start:.0f} s; curve in {args.out}")
-    torch.save({"agent": agent.state_dict(), "obs_mean": obs_rms.mean, "obs_var": obs_rms.var,
-                "args": vars(args)}, args.out.with_suffix(".pt"))
+    # tensors and strings only: torch.load's default (weights_only) reads it back
+    tmp = args.out.with_suffix(".pt.tmp")
+    torch.save({"agent": agent.state_dict(), "obs_mean": torch.as_tensor(obs_rms.mean),
+                "obs_var": torch.as_tensor(obs_rms.var), "args": {k: str(v) for k, v in vars(args).items()}}, tmp)
+    os.replace(tmp, args.out.with_suffix(".pt"))
     if args.eval_episodes:
         evaluation = []
         for k in range(args.eval_episodes):

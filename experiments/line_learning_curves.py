@@ -13,9 +13,13 @@ with passive on the same windows, beside the best law (``modal_skyhook@offset``)
 ``--reference`` controller (the shipped defaults). The LQR oracle cannot be linearised about a line,
 so it has no line here. Nothing selects on these seeds: they are a figure, not a test.
 
-Each run's checkpoints (``checkpoints/``, and the final ``model.zip``) are evaluated at up to
-``--points`` evenly spaced saved steps (the last always). With ``--cache DIR`` the checkpoint folders
-and finished episodes are kept there, so an interrupted run resumes.
+Each run's saved policies (``agents.train.run_checkpoints``: its checkpoints, and the final
+``model.zip`` where no checkpoint was saved at the run's last step; a checkpoint there is what the
+run's own last validation rode, ``model.zip`` may be one update later) are ridden at up to
+``--points`` evenly spaced saved steps, the last always among them. The runs of a group must be
+ridden at the same steps (their band and mean are over the same policies). With ``--cache DIR`` the
+checkpoint folders (named by their files' bytes, so a retrained run is copied afresh) and the
+finished episodes are kept there, so an interrupted run resumes.
 
 Writes ``curves.csv`` (one row per group, run, saved step and load), ``references.csv``,
 ``evaluation.csv`` (every car of every episode, as ``monorail evaluate`` writes it), ``curves.md``
@@ -35,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from monorail_env.agents import evaluate as ev
 from monorail_env.agents.evaluate import LINE_CLASSES, LINE_SPEED_KMH, Scenario, evaluate
 from monorail_env.agents.floors import evaluation_floors
 from monorail_env.agents.train import RUN_RECORD_FILES, OutOfTrainingConditionsWarning, run_checkpoints
@@ -74,20 +79,32 @@ def chosen_steps(steps: list[int], points: int) -> list[int]:
 
 
 def checkpoint_folder(run: Path, steps: int, model: Path, norm: Path, into: Path) -> Path:
-    """A run folder (what ``ppo:<folder>`` reads) holding one saved step of ``run``; kept if present."""
-    tag = hashlib.sha256(str(run.resolve()).encode()).hexdigest()[:8]
-    folder = into / f"{run.name}_{tag}" / f"{steps}"
+    """A run folder (what ``ppo:<folder>`` reads) holding one saved step of ``run``, named by the
+    digest of every file it holds: kept if present, so a rerun reuses it, and a retrained run, whose
+    files differ, gets a folder of its own."""
+    sources = {"model.zip": model, **({"vecnormalize.pkl": norm} if norm.is_file() else {}),
+               **{name: run / name for name in RUN_RECORD_FILES}}
+    digest = hashlib.sha256()
+    for name, path in sources.items():
+        digest.update(name.encode() + b"\0" + path.read_bytes())
+    folder = into / f"{run.name}_{steps}_{digest.hexdigest()[:12]}"
     if not (folder / "model.zip").is_file():
         stage = Path(tempfile.mkdtemp(prefix=".ckpt.", dir=into))
-        shutil.copy(model, stage / "model.zip")
-        if norm.is_file():
-            shutil.copy(norm, stage / "vecnormalize.pkl")
-        for name in RUN_RECORD_FILES:
-            shutil.copy(run / name, stage / name)
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        shutil.rmtree(folder, ignore_errors=True)
-        stage.rename(folder)
+        try:
+            for name, path in sources.items():
+                shutil.copy(path, stage / name)
+            shutil.rmtree(folder, ignore_errors=True)
+            stage.rename(folder)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
     return folder
+
+
+def _unique(flag: str, values: list[str]) -> list[str]:
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise ValueError(f"{flag}: {repeated} given more than once; each may appear once")
+    return values
 
 
 def _loads(text: str) -> list[str]:
@@ -95,7 +112,68 @@ def _loads(text: str) -> list[str]:
     bad = [x for x in loads if x not in LOAD_CASES]
     if not loads or bad:
         raise ValueError(f"--loads = {text!r}: each must be one of {list(LOAD_CASES)}")
-    return loads
+    return _unique(f"--loads = {text!r}", loads)
+
+
+def group_steps(groups: list[tuple[str, list[Path]]], points: int) -> dict[Path, list[int]]:
+    """The saved steps each run is ridden at: the same for every run of a group. Refused: a run with
+    no saved policy, a run named twice, and a group whose runs would be ridden at different steps."""
+    out: dict[Path, list[int]] = {}
+    for name, runs in groups:
+        for run in runs:
+            if run.resolve() in {r.resolve() for r in out}:
+                raise ValueError(f"--group {name!r}: {run} is named more than once (in this or another group)")
+            steps = chosen_steps(list(run_checkpoints(run)), points)
+            if not steps:
+                raise ValueError(f"--group {name!r}: {run} has no saved policy (no model.zip, no checkpoints/)")
+            out[run] = steps
+        ridden = {tuple(out[run]) for run in runs}
+        if len(ridden) > 1:
+            raise ValueError(f"--group {name!r}: its runs would be ridden at different steps "
+                             f"({', '.join(f'{r}: {out[r]}' for r in runs)}); group runs saved at the same steps")
+    return out
+
+
+def _episodes(controllers: list[str], scenarios: list[Scenario], seeds: list[int], workers: int, cache) -> pd.DataFrame:
+    """``evaluate``'s rows, its out-of-training warnings told in one line (a line run is trained on
+    generated routes by design, so every checkpoint would warn that the reference line differs)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", OutOfTrainingConditionsWarning)
+        df, _ = evaluate(controllers, scenarios, seeds, None, workers, cache=cache, psd=False)
+    outside = [str(w.message) for w in caught if issubclass(w.category, OutOfTrainingConditionsWarning)]
+    for w in caught:
+        if not issubclass(w.category, OutOfTrainingConditionsWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if outside:
+        n_policies = sum(1 for c in controllers if c.split(":", 1)[0] in ev.POLICY_KINDS and ":" in c)
+        print(f"{len(outside)} of {n_policies} policies run outside their training conditions; the first: {outside[0]}")
+    return df
+
+
+def check_episodes(df: pd.DataFrame, controllers: list[str], loads: list[str], seeds: list[int]) -> None:
+    """Every controller rode every load and seed with finite indices: else an error naming what is
+    missing or wrong, before anything is written (a curve must not quietly lose a point, nor a mean a
+    car). Episodes that ended early (a tyre lifted) are kept, counted in ``terminated_episodes``."""
+    if df.empty:
+        raise RuntimeError(f"no episode ran: {controllers}")
+    ran = set(zip(df.controller, df.load_case, df.seed, strict=True))
+    missing = [(c, load) for c in controllers for load in loads if any((c, load, s) not in ran for s in seeds)]
+    if missing:
+        raise RuntimeError(f"no episode on {LINE_ID} for {missing[:3]}{' ...' if len(missing) > 3 else ''}: "
+                           "every controller must ride every load and seed (was it skipped above?)")
+    cols = ["sperling_lateral", "sperling_vertical", "d2_max"]
+    bad = sorted(set(df.controller[~np.isfinite(df[cols].to_numpy(dtype=float)).all(axis=1)]))
+    if bad:
+        raise RuntimeError(f"non-finite Sperling or D2 for {bad}: nothing written")
+    ended = sorted(set(df.controller[df["terminated"].astype(bool)])) if "terminated" in df else []
+    if ended:
+        print(f"episodes ended early (terminated) for {ended}: counted in terminated_episodes")
+
+
+def terminated_episodes(df: pd.DataFrame) -> pd.DataFrame:
+    """Per controller and load: how many of its episodes ended early."""
+    flags = df.assign(terminated=df.get("terminated", False)).groupby(["controller", "load_case", "seed"])["terminated"]
+    return flags.any().groupby(["controller", "load_case"]).sum().rename("terminated_episodes").reset_index()
 
 
 def _summary(curves: pd.DataFrame, refs: pd.DataFrame) -> str:
@@ -143,7 +221,7 @@ def _plot(curves: pd.DataFrame, refs: pd.DataFrame, loads: list[str], seeds: lis
         ax.set_xlabel("train steps, thousands")
     axs[0][0].legend(fontsize=8)
     fig.suptitle(f"{LINE_ID}, the reference line (class B), windows of seeds {seeds[0]}–{seeds[-1]}: "
-                 "every saved step, paired with passive; band: best to worst run")
+                 "saved steps, paired with passive; band: best to worst run")
     fig.tight_layout()
     return fig
 
@@ -169,12 +247,17 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--seeds = {args.seeds}: must be at least 1")
         if args.workers < 1:
             raise ValueError(f"--workers = {args.workers}: must be at least 1")
-        chosen = {run: chosen_steps(list(run_checkpoints(run)), args.points) for _, runs in groups for run in runs}
+        if args.seed_base < 0:
+            raise ValueError(f"--seed-base = {args.seed_base}: must be >= 0")
+        chosen = group_steps(groups, args.points)
+        references = _unique("--reference", args.reference or list(DEFAULT_REFERENCES))
+        scenarios = [Scenario(LINE_ID, LINE_SPEED_KMH, LINE_CLASSES[0], load) for load in loads]
+        for ref in references:  # a bad name or folder is refused before anything is copied or run
+            if ev.run_env_id(ref, scenarios[0])[0] is None:
+                raise ValueError(f"--reference {ref!r}: does not run {LINE_ID} ({ev.run_env_id(ref, scenarios[0])[1]})")
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
-    references = args.reference or list(DEFAULT_REFERENCES)
     seeds = list(range(args.seed_base, args.seed_base + args.seeds))
-    scenarios = [Scenario(LINE_ID, LINE_SPEED_KMH, LINE_CLASSES[0], load) for load in loads]
 
     work = Path(args.cache) if args.cache else Path(tempfile.mkdtemp(prefix="line_curves."))
     (work / "policies").mkdir(parents=True, exist_ok=True)
@@ -189,28 +272,24 @@ def main(argv: list[str] | None = None) -> int:
                     meta[f"{info['algo']}:{folder}"] = {"group": name, "run": str(run), "training_seed": info["seed"],
                                                        "algo": info["algo"], "steps": steps}
         controllers = ["passive", *references, *meta]
-        cache = JobCache(work / "episodes") if args.cache else None
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", OutOfTrainingConditionsWarning)
-            df, _ = evaluate(controllers, scenarios, seeds, None, args.workers, cache=cache, psd=False)
-        outside = [str(w.message) for w in caught if issubclass(w.category, OutOfTrainingConditionsWarning)]
-        for w in caught:
-            if not issubclass(w.category, OutOfTrainingConditionsWarning):
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-        if outside:  # one line, not one per checkpoint: a line run is trained on generated routes by design
-            print(f"{len(outside)} of {len(meta) + len(references)} policies run outside their training "
-                  f"conditions; the first: {outside[0]}")
+        df = _episodes(controllers, scenarios, seeds, args.workers, JobCache(work / "episodes") if args.cache else None)
     finally:
         if not args.cache:
             shutil.rmtree(work, ignore_errors=True)
+    check_episodes(df, controllers, loads, seeds)
     paired = evaluation_floors(df)
     learned = paired[paired.controller.isin(meta)]
     curves = pd.concat([pd.DataFrame([meta[c] for c in learned.controller]),
                         learned[["load_case", *CHANGES]].reset_index(drop=True)], axis=1)
     curves = curves.sort_values(["group", "run", "load_case", "steps"], kind="stable").reset_index(drop=True)
     refs = paired[paired.controller.isin(references)][["controller", "load_case", *CHANGES]].reset_index(drop=True)
-    if not np.isfinite(curves[["d_lateral_pct", "d_vertical_pct", "d_d2_max"]].to_numpy()).all():
-        raise RuntimeError("a learning curve has a non-finite value: nothing written")
+    ended = terminated_episodes(df)
+    curves["terminated_episodes"] = learned.merge(ended, on=["controller", "load_case"], how="left")[
+        "terminated_episodes"].to_numpy()
+    refs = refs.merge(ended, on=["controller", "load_case"], how="left")
+    labels = pd.DataFrame([{"controller": c, **m} for c, m in meta.items()])
+    df = df.merge(labels, on="controller", how="left")  # evaluation.csv says which run and step each row is
+    df = df.astype({"training_seed": "Int64", "steps": "Int64"})  # blank, not NaN-as-float, on the references
 
     runs_md = pd.DataFrame([{"group": name, "run": str(run), **{k: json.loads((run / "train_info.json").read_text())
                                                                  .get(k) for k in ("seed", "timesteps", "wall_time_s")}}
@@ -218,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     cmd = ("python experiments/line_learning_curves.py " + " ".join(f'--group "{g}"' for g in args.group)
            + "".join(f" --reference {r}" for r in references)
            + f" --seed-base {args.seed_base} --seeds {args.seeds} --loads {','.join(loads)} --points {args.points}"
-           + f" --workers {args.workers} --out {args.out}")
+           + f" --workers {args.workers}" + (f" --cache {args.cache}" if args.cache else "") + f" --out {args.out}")
     fig = _plot(curves, refs, loads, seeds)
     with staged_outputs(args.out) as stage:
         if fig is not None:
@@ -230,6 +309,8 @@ def main(argv: list[str] | None = None) -> int:
             f"# Learning curves on the reference line\n\n`{cmd}`\n\n{LINE_ID}, class B, windows of seeds "
             f"{seeds[0]}–{seeds[-1]} per load; paired with passive; the mean over a group's runs.\n\n"
             f"{_summary(curves, refs)}\n\n## Runs\n\n{runs_md}\n")
+    if fig is None and (Path(args.out) / "curves.png").is_file():
+        (Path(args.out) / "curves.png").unlink()  # an earlier run's figure is not this run's
     print(f"wrote {args.out}: {len(curves)} curve points, {len(refs)} reference rows")
     return 0
 

@@ -58,6 +58,7 @@ def test_every_registered_id_gets_its_page_with_its_kwargs_and_spaces(gen):
     pages = {path: text for path, text, _ in gen.env_pages()}
     ids = _registered_ids()
     assert set(envs.ENV_SPECS) <= set(ids) and set(envs.PER_CAR_ENV_SPECS) <= set(ids)
+    assert set(envs.PER_CAR_LINE_ENV_SPECS) <= set(ids)
     for env_id in ids:
         text = pages[f"envs/{env_id}.md"]
         assert text.startswith(f"# {env_id}\n")
@@ -80,6 +81,8 @@ def test_every_registered_id_gets_its_page_with_its_kwargs_and_spaces(gen):
         assert f'gymnasium.make_vec("monorail_env:{env_id}", num_envs=N)' in text
         assert f"| Action Space (one sub-env) | `Box(-1.0, 1.0, ({n_act // n_cars},), float32)` |" in text
         assert f"| Observation Space (one sub-env) | `Box(-inf, inf, ({n_obs // n_cars + 2},), float32)` |" in text
+    for env_id in envs.PER_CAR_LINE_ENV_SPECS:  # the line's cars: a vector env only, its page says so
+        assert f'gymnasium.make_vec("monorail_env:{env_id}", num_envs=N)' in pages[f"envs/{env_id}.md"]
 
 
 def _register(monkeypatch, env_id: str, kwargs: dict) -> None:

@@ -47,3 +47,46 @@ def test_two_updates_run_the_loop_and_write_the_curve(tmp_path, monkeypatch):
     for key in ("sperling_lateral", "sperling_vertical", "d2_max"):
         assert passive[key].to_numpy() == pytest.approx(info["episode_summary"][key], rel=1e-9)
     assert (tmp_path / "curve.pt").is_file()
+    import torch
+
+    saved = torch.load(tmp_path / "curve.pt")  # torch's default (weights_only) reads it
+    assert saved["obs_mean"].shape == saved["obs_var"].shape and "actor_mean.0.weight" in saved["agent"]
+
+
+def test_the_evaluation_normalises_with_the_training_statistics_frozen_and_rides_the_mean_action():
+    """``ride`` sees each observation as the training stack would normalise it with the statistics
+    it is given (left unchanged), and a policy whose mean action is 0 rides exactly as passive."""
+    import argparse
+
+    import gymnasium as gym
+    import torch
+    from gymnasium.wrappers.utils import RunningMeanStd
+
+    m = load_script("cleanrl_ppo_per_car")
+    args = argparse.Namespace(eval_duration=0.05, num_threads=1)
+    probe = gym.make_vec(m.ENV_ID, num_envs=4, episode_duration=0.05)
+    raw = [probe.reset(seed=2_000_000)[0]]
+    for _ in range(4):
+        raw.append(probe.step(np.zeros((4, 6), dtype=np.float32))[0])
+    probe.close()
+    rng = np.random.default_rng(0)
+    rms = RunningMeanStd(shape=raw[0].shape[1:])
+    rms.mean, rms.var, rms.count = rng.normal(size=rms.mean.shape), rng.uniform(0.5, 2.0, rms.var.shape), 7.0
+
+    class ZeroMean:
+        seen: list[np.ndarray] = []
+
+        def actor_mean(self, x):
+            self.seen.append(x.numpy().copy())
+            return torch.zeros(x.shape[0], 6)
+
+    agent = ZeroMean()
+    rows = m.ride(args, agent, rms, 2_000_000)
+    assert len(agent.seen) == 5 and rms.count == 7.0
+    for seen, obs in zip(agent.seen, raw, strict=True):
+        want = np.clip((obs - rms.mean) / np.sqrt(rms.var + 1e-8), -10, 10)
+        np.testing.assert_allclose(seen, want, rtol=1e-5, atol=1e-5)
+    passive = m.ride(args, None, rms, 2_000_000)
+    assert [r["controller"] for r in rows] == ["cleanrl_ppo"] * 4
+    for key in ("sperling_lateral", "sperling_vertical", "d2_max"):
+        assert [r[key] for r in rows] == [r[key] for r in passive]

@@ -28,14 +28,49 @@ def test_the_chosen_steps_are_evenly_spaced_and_keep_the_last():
         m.chosen_steps(steps, 0)
 
 
+def _records_only(tmp_path, name="bare"):
+    """A run folder with a run's records and the given saved steps' files (none: no policy at all)."""
+    run = tmp_path / name
+    run.mkdir()
+    for record in ("env_kwargs.json", "train_info.json"):
+        shutil.copy(PRETRAINED_DIR / FIRST / record, run / record)
+    return run
+
+
 def test_a_group_names_run_folders_and_anything_else_is_refused(tmp_path):
     m = load_script("line_learning_curves")
     run = PRETRAINED_DIR / FIRST
-    assert m.parse_group(f"PPO={run},{run}") == ("PPO", [run, run])
+    assert m.parse_group(f"PPO={run}") == ("PPO", [run])
     with pytest.raises(ValueError, match="write NAME=run_folder"):
         m.parse_group(str(run))
     with pytest.raises(ValueError, match="not a run folder of monorail train"):
         m.parse_group(f"PPO={tmp_path}")
+    assert m.group_steps([("PPO", [run])], 8) == {run: [600_000]}
+    with pytest.raises(ValueError, match="is named more than once"):
+        m.group_steps([("A", [run]), ("B", [PRETRAINED_DIR / ".." / "pretrained" / FIRST])], 8)
+    with pytest.raises(ValueError, match="has no saved policy"):
+        m.group_steps([("PPO", [_records_only(tmp_path)])], 8)
+    other = _records_only(tmp_path, "other")  # its one policy saved at 100 train steps, not 600 000
+    (other / "checkpoints").mkdir()
+    (other / "checkpoints" / "ppo_MonorailLine-v1_400_steps.zip").write_bytes(b"x")
+    with pytest.raises(ValueError, match="ridden at different steps"):
+        m.group_steps([("PPO", [run, other])], 8)
+    with pytest.raises(ValueError, match=r"--loads = 'AW0,AW0': \['AW0'\] given more than once"):
+        m._loads("AW0,AW0")
+
+
+def test_a_checkpoint_folder_is_named_by_its_files_so_a_retrained_run_is_copied_afresh(tmp_path):
+    m = load_script("line_learning_curves")
+    run = _records_only(tmp_path)
+    model, norm = run / "m.zip", run / "n.pkl"
+    model.write_bytes(b"first")
+    first = m.checkpoint_folder(run, 100, model, norm, tmp_path)
+    assert m.checkpoint_folder(run, 100, model, norm, tmp_path) == first  # kept: a rerun reuses it
+    assert (first / "model.zip").read_bytes() == b"first" and not (first / "vecnormalize.pkl").exists()
+    model.write_bytes(b"retrained")
+    second = m.checkpoint_folder(run, 100, model, norm, tmp_path)
+    assert second != first and (second / "model.zip").read_bytes() == b"retrained"
+    assert not list(tmp_path.glob(".ckpt.*"))  # no staging folder left behind
 
 
 @pytest.mark.slow
@@ -65,6 +100,15 @@ def test_each_curve_point_is_the_policy_saved_at_that_step(tmp_path):
     # the paired change, recomputed from the episodes written beside it
     ev = pd.read_csv(out / "evaluation.csv")
     mean = ev.groupby("controller")["sperling_lateral"].mean()
-    ckpt = next(c for c in mean.index if c.endswith("/100"))
+    ckpt = ev.controller[ev.steps == 100].iloc[0]  # evaluation.csv names each row's run and step
+    assert ev.run[ev.steps == 100].iloc[0] == str(run)
     assert curves.loc[100, "d_lateral_pct"] == pytest.approx(100 * (mean[ckpt] / mean["passive"] - 1))
     assert {"curves.png", "curves.md", "references.csv"} <= {p.name for p in out.iterdir()}
+    assert (curves.terminated_episodes == 0).all()
+    # retrained: the checkpoint now holds the first policy; the same cache must not serve the old one
+    shutil.copy(first / "model.zip", run / "checkpoints" / "ppo_MonorailLine-v1_400_steps.zip")
+    shutil.copy(first / "vecnormalize.pkl", run / "checkpoints" / "ppo_MonorailLine-v1_vecnormalize_400_steps.pkl")
+    assert m.main(["--group", f"G={run}", "--reference", f"ppo:{first}", "--seeds", "1", "--loads", "AW0",
+                   "--workers", "1", "--cache", str(tmp_path / "cache"), "--out", str(out)]) == 0
+    again = pd.read_csv(out / "curves.csv").set_index("steps")
+    assert again.loc[100, cols].tolist() == refs.loc[f"ppo:{first}", cols].tolist()

@@ -136,6 +136,7 @@ class EnvFacts:
     observation_blocks: tuple[tuple[str, int, int, str, str], ...] = ()  # name, start, stop, first, last label
     per_car_action_space: str | None = None  # None where the per-car view refuses the id (or has none)
     per_car_observation_space: str | None = None
+    train_class: type | None = None  # a vector-only id's: the class of the trains its sub-envs are cars of
 
 
 def env_facts(reg: Registered) -> EnvFacts:
@@ -151,7 +152,9 @@ def env_facts(reg: Registered) -> EnvFacts:
         n_cars = reg.kwargs.get("n_cars", EnvSettings.n_cars)
         vec = gym.make_vec(f"{PACKAGE}:{reg.env_id}", num_envs=n_cars)
         try:
-            return EnvFacts(str(vec.single_action_space), str(vec.single_observation_space), n_cars)
+            trains = getattr(vec.unwrapped, "trains", None)
+            return EnvFacts(str(vec.single_action_space), str(vec.single_observation_space), n_cars,
+                            train_class=type(trains[0]) if trains else None)
         finally:
             vec.close()
     env = reg.env_class(**reg.kwargs)
@@ -175,15 +178,16 @@ def env_facts(reg: Registered) -> EnvFacts:
 # ------------------------------------------------------------------ env pages
 
 
-def _kwargs_table(reg: Registered) -> str:
-    """The id's kwargs against the defaults: the class's signature, else ``EnvSettings`` (whose
-    meanings every table uses)."""
+def _kwargs_table(reg: Registered, train_class: type | None = None) -> str:
+    """The id's kwargs against the defaults: the class's signature (a vector-only id's: its trains'
+    class), else ``EnvSettings`` (whose meanings every table uses)."""
     from monorail_env.envs.settings import EnvSettings
 
     fields = {f.name: f for f in dataclasses.fields(EnvSettings)}
     defaults = {name: f.default for name, f in fields.items()}
-    if reg.env_class is not None:
-        params = inspect.signature(reg.env_class).parameters.values()
+    cls = reg.env_class if reg.env_class is not None else train_class
+    if cls is not None:
+        params = inspect.signature(cls).parameters.values()
         defaults.update({p.name: p.default for p in params if p.default is not inspect.Parameter.empty})
     unknown = sorted(set(reg.kwargs) - set(defaults))
     if unknown:
@@ -329,7 +333,7 @@ point's module.
 
 ## Kwargs of this id
 
-{_kwargs_table(reg)}
+{_kwargs_table(reg, facts.train_class)}
 
 ## Rewards
 

@@ -347,7 +347,10 @@ def run_checkpoints(run: str | os.PathLike[str], final_steps: int | None = None)
     """Every saved policy of a ``train`` run folder by its train steps (the count of ``--timesteps``
     and of ``learning_curve.csv``): its checkpoints and the final ``model.zip`` (at ``final_steps``,
     by default the run's ``train_info.json`` timesteps), each as (model, VecNormalize statistics; the
-    latter may be absent). Checkpoints count SB3 timesteps, for one agent per car cars x train steps."""
+    latter may be absent). Checkpoints count SB3 timesteps, for one agent per car cars x train steps.
+    Where a checkpoint was saved at the final step it is the one listed there: it holds the weights
+    the run's validation evaluated at that step, where ``model.zip`` may hold one more update (SB3
+    finishes the rollout it is in, e.g. 300 032 train steps for 300 000)."""
     run = Path(run)
     info = json.loads((run / "train_info.json").read_text())
     record = json.loads((run / "env_kwargs.json").read_text())
@@ -358,7 +361,7 @@ def run_checkpoints(run: str | os.PathLike[str], final_steps: int | None = None)
         saved[int(info["timesteps"]) if final_steps is None else int(final_steps)] = (
             run / "model.zip", run / "vecnormalize.pkl")
     for sb3_steps, path, norm in saved_checkpoints(run / "checkpoints", f"{info['algo']}_{info['env_id']}"):
-        saved[sb3_steps // n_cars] = (path, norm)  # a checkpoint at the final step is the final model
+        saved[sb3_steps // n_cars] = (path, norm)  # at the final step, the checkpoint replaces model.zip
     return dict(sorted(saved.items()))
 
 
@@ -386,6 +389,9 @@ def select_checkpoint(run: str | os.PathLike[str], out: str | os.PathLike[str],
     final = int(per_step.index.max())
     d2_per_step = _d2_per_step(curve, max_d2)
     saved = {steps: files for steps, files in run_checkpoints(run, final).items() if steps in per_step.index}
+    if not saved:
+        raise ValueError(f"run = {str(run)!r}: no saved policy (model.zip or a checkpoint) at a step its "
+                         f"learning_curve.csv evaluated ({sorted(int(k) for k in per_step.index)})")
     if max_d2 is not None:
         saved = {k: v for k, v in saved.items() if d2_per_step[k] <= max_d2}
         if not saved:

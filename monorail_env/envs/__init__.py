@@ -79,6 +79,13 @@ LINE_ENV_SPECS: dict[str, dict[str, Any]] = {
     "MonorailLine-v1": {**V1_KWARGS, "episode_duration": 25.0},
 }
 LINE_ENV_IDS: tuple[str, ...] = tuple(LINE_ENV_SPECS)
+#: ``MonorailLinePerCar-v1``: the cars of ``num_envs / n_cars`` MonorailLine-v1 trains, each car its own
+#: route preview (the line policies' setting; ``envs/per_car_vector.py``).
+PER_CAR_LINE_ENTRY_POINT = "monorail_env.envs.per_car_vector:refuse_single_line_env"
+PER_CAR_LINE_VECTOR_ENTRY_POINT = "monorail_env.envs.per_car_vector:make_line_per_car_vector_env"
+PER_CAR_LINE_ENV_SPECS: dict[str, dict[str, Any]] = {
+    "MonorailLinePerCar-v1": {**LINE_ENV_SPECS["MonorailLine-v1"], "route_preview_at": "each_car"},
+}
 
 #: Every id ``gym.make`` builds: the ones the tools iterate (fuzz, the benchmark, the wheel check,
 #: ``monorail train --env``). ENV_SPECS's MonorailTrainEnv ids first, then the line ids (whose class
@@ -102,6 +109,10 @@ def register_envs() -> None:
         if env_id not in registry:
             register(id=env_id, entry_point=LINE_ENTRY_POINT, vector_entry_point=LINE_VECTOR_ENTRY_POINT,
                      kwargs=dict(spec))
+    for env_id, spec in PER_CAR_LINE_ENV_SPECS.items():
+        if env_id not in registry:
+            register(id=env_id, entry_point=PER_CAR_LINE_ENTRY_POINT,
+                     vector_entry_point=PER_CAR_LINE_VECTOR_ENTRY_POINT, kwargs=dict(spec))
 
 
 def __getattr__(name: str) -> Any:
@@ -119,5 +130,6 @@ def __getattr__(name: str) -> Any:
 
 __all__ = ["ACTIVE_KWARGS", "ACTUATOR_POWER_WEIGHT",
            "ENTRY_POINT", "ENV_IDS", "ENV_SPECS", "LINE_ENTRY_POINT", "LINE_ENV_IDS", "LINE_ENV_SPECS",
-           "PER_CAR_ENTRY_POINT", "PER_CAR_ENV_SPECS", "PER_CAR_VECTOR_ENTRY_POINT", "VECTOR_ENTRY_POINT",
+           "PER_CAR_ENTRY_POINT", "PER_CAR_ENV_SPECS", "PER_CAR_LINE_ENTRY_POINT", "PER_CAR_LINE_ENV_SPECS",
+           "PER_CAR_LINE_VECTOR_ENTRY_POINT", "PER_CAR_VECTOR_ENTRY_POINT", "VECTOR_ENTRY_POINT",
            "MonorailLineEnv", "MonorailTrainEnv", "register_envs"]

@@ -16,6 +16,14 @@ only ``NEXT_STEP``, the Gymnasium default. This class is built from the same par
 ``car_rewards``, ``TrainStepper``) and offers both modes; in ``SAME_STEP`` its observations and rewards
 are ``PerCarVecEnv``'s with the same seeds (tested).
 
+``gym.make_vec("monorail_env:MonorailLinePerCar-v1", num_envs=8)`` is the same for the line task: the
+cars of two ``MonorailLine-v1`` trains (windows of generated routes, the speed following each route's
+profile), each car with its own route preview (``route_preview_at="each_car"``, the id's default; the
+line id's own default is the head car's), as the project's line policies were trained.
+
+Version History: ``MonorailTrainPerCar-v1`` (0.6.0) the first per-car id; ``MonorailLinePerCar-v1``
+(0.17.0) the line task's.
+
 A plain ``gym.make`` of the id raises: one car is no environment by itself (the train's other cars
 would need a policy), so the id is a vector env only. One train as one agent is
 ``MonorailTrain-v1``; the cars as PettingZoo agents are ``per_car.MonorailPerCarEnv``.
@@ -38,8 +46,10 @@ from .reward import car_cost
 from .settings import EnvSettings
 from .vector import TrainStepper
 
-#: The registered id (``envs/__init__.py`` registers it with this module's entry points).
+#: The registered ids (``envs/__init__.py`` registers them with this module's entry points): the
+#: straight train's cars, and the cars of trains on the line task (``MonorailLine-v1``'s windows).
 PER_CAR_ID = "MonorailTrainPerCar-v1"
+PER_CAR_LINE_ID = "MonorailLinePerCar-v1"
 
 
 class PerCarVectorEnv(gym.vector.VectorEnv):
@@ -173,6 +183,23 @@ def make_per_car_vector_env(num_envs: int = 1, num_threads: int | None = None, c
     with ``env_kwargs`` (the id's and the user's)."""
     from .monorail_train import MonorailTrainEnv
 
+    return _cars_of_trains(MonorailTrainEnv, num_envs, num_threads, comfort_point_power, autoreset_mode, env_kwargs)
+
+
+def make_line_per_car_vector_env(num_envs: int = 1, num_threads: int | None = None, comfort_point_power: float = 1.0,
+                                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                                 **env_kwargs: Any) -> PerCarVectorEnv:
+    """The per-car line id's ``vector_entry_point``: as ``make_per_car_vector_env``, the trains
+    ``MonorailLineEnv`` (windows of a line, each car with its own route preview by the id's default)."""
+    from .line import MonorailLineEnv
+
+    return _cars_of_trains(MonorailLineEnv, num_envs, num_threads, comfort_point_power, autoreset_mode, env_kwargs)
+
+
+def _cars_of_trains(train_class: type, num_envs: Any, num_threads: int | None, comfort_point_power: float,
+                    autoreset_mode: str | AutoresetMode, env_kwargs: dict[str, Any]) -> PerCarVectorEnv:
+    """``num_envs / n_cars`` trains of ``train_class`` as a ``PerCarVectorEnv``, every argument checked."""
+    MonorailTrainEnv = train_class  # noqa: N806 - the class a bad n_cars is built with, for its own error
     if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
         raise ValueError(f"num_envs = {num_envs!r}: must be a positive int, the number of cars (n_cars per train)")
     if "max_episode_steps" in env_kwargs:
@@ -198,12 +225,22 @@ def make_per_car_vector_env(num_envs: int = 1, num_threads: int | None = None, c
                            autoreset_mode=autoreset_mode)
 
 
+def _refusal(per_car_id: str, train_id: str) -> ValueError:
+    return ValueError(f"{per_car_id} is a vector env of cars: use gym.make_vec('monorail_env:{per_car_id}', "
+                      "num_envs=n_cars * trains) (e.g. num_envs=8 for two four-car trains). One train as one agent: "
+                      f"gym.make('monorail_env:{train_id}'); the cars as PettingZoo agents: "
+                      "monorail_env.envs.per_car.MonorailPerCarEnv")
+
+
 def refuse_single_env(**kwargs: Any) -> gym.Env:
     """The per-car id's ``entry_point``: a car is no env by itself, so ``gym.make`` says what to use."""
-    raise ValueError(f"{PER_CAR_ID} is a vector env of cars: use gym.make_vec('monorail_env:{PER_CAR_ID}', "
-                     "num_envs=n_cars * trains) (e.g. num_envs=8 for two four-car trains). One train as one agent: "
-                     "gym.make('monorail_env:MonorailTrain-v1'); the cars as PettingZoo agents: "
-                     "monorail_env.envs.per_car.MonorailPerCarEnv")
+    raise _refusal(PER_CAR_ID, "MonorailTrain-v1")
 
 
-__all__ = ["PER_CAR_ID", "PerCarVectorEnv", "make_per_car_vector_env", "refuse_single_env"]
+def refuse_single_line_env(**kwargs: Any) -> gym.Env:
+    """The per-car line id's ``entry_point``, as ``refuse_single_env``."""
+    raise _refusal(PER_CAR_LINE_ID, "MonorailLine-v1")
+
+
+__all__ = ["PER_CAR_ID", "PER_CAR_LINE_ID", "PerCarVectorEnv", "make_line_per_car_vector_env",
+           "make_per_car_vector_env", "refuse_single_env", "refuse_single_line_env"]

@@ -87,3 +87,19 @@ def test_a_runs_saved_policies_are_listed_by_train_steps(tmp_path, per_car):
     assert list(run_checkpoints(run, final_steps=175_000)) == [50_000, 100_000, 175_000]
     (run / "model.zip").unlink()
     assert list(run_checkpoints(run)) == [50_000, 100_000]
+
+
+def test_at_the_final_step_the_checkpoint_is_listed_and_a_run_with_no_saved_policy_is_refused(tmp_path):
+    """The checkpoint saved at the last step is what the last validation rode (model.zip may hold one
+    more update), so it is the one listed, and copied; with no saved policy at any evaluated step
+    select_checkpoint says so by name."""
+    from monorail_env.agents.train import run_checkpoints
+
+    run = _run(tmp_path, per_car=True)
+    (run / "checkpoints" / "ppo_MonorailTrain-v1_600000_steps.zip").write_text("model 150000")
+    (run / "checkpoints" / "ppo_MonorailTrain-v1_vecnormalize_600000_steps.pkl").write_text("norm 150000")
+    assert run_checkpoints(run, final_steps=150_000)[150_000][0].read_text() == "model 150000"
+    for path in [run / "model.zip", *(run / "checkpoints").iterdir()]:
+        path.unlink()
+    with pytest.raises(ValueError, match=r"no saved policy \(model.zip or a checkpoint\) at a step"):
+        select_checkpoint(run, tmp_path / "none")

@@ -31,6 +31,22 @@ def _actions(n_envs: int, steps: int) -> np.ndarray:
     return np.random.default_rng(3).uniform(-1, 1, (steps, n_envs, 6)).astype(np.float32)
 
 
+def _stepped_alike(sb3: PerCarVecEnv, venv: PerCarVectorEnv, seed: int, steps: int):
+    """Reset both with ``seed`` and step them with the same random actions, asserting at every step
+    that observations, rewards and episode ends agree; yields (step, truncated, SB3's infos, venv's)."""
+    sb3.seed(seed)
+    ref_obs = sb3.reset()
+    obs, _ = venv.reset(seed=seed)
+    np.testing.assert_array_equal(obs, ref_obs)
+    for step, act in enumerate(_actions(venv.num_envs, steps)):
+        ref_obs, ref_rew, ref_done, ref_infos = sb3.step(act)
+        obs, rew, term, trunc, infos = venv.step(act)
+        np.testing.assert_array_equal(obs, ref_obs)
+        np.testing.assert_allclose(rew, ref_rew, rtol=1e-6)  # SB3's rewards are float32
+        np.testing.assert_array_equal(term | trunc, ref_done)
+        yield step, trunc, ref_infos, infos
+
+
 def test_make_vec_counts_cars_and_plain_make_points_to_it():
     venv = gym.make_vec(ID, num_envs=8, **SHORT)
     assert isinstance(venv, gym.vector.VectorEnv) and isinstance(venv.unwrapped, PerCarVectorEnv)
@@ -54,17 +70,8 @@ def test_same_step_mode_is_the_sb3_view_of_cars():
     """With the same seeds, SAME_STEP gives PerCarVecEnv's observations, rewards and ends, and each
     car's final observation and episode summary where the trains reset."""
     sb3 = PerCarVecEnv([lambda: gym.make("monorail_env:MonorailTrain-v1", **SHORT) for _ in range(2)])
-    sb3.seed(11)
-    ref_obs = sb3.reset()
     venv = make_per_car_vector_env(num_envs=8, autoreset_mode="SameStep", **KWARGS)
-    obs, _ = venv.reset(seed=11)
-    np.testing.assert_array_equal(obs, ref_obs)
-    for step, act in enumerate(_actions(8, 7)):
-        ref_obs, ref_rew, ref_done, ref_infos = sb3.step(act)
-        obs, rew, term, trunc, infos = venv.step(act)
-        np.testing.assert_array_equal(obs, ref_obs)
-        np.testing.assert_allclose(rew, ref_rew, rtol=1e-6)  # SB3's rewards are float32
-        np.testing.assert_array_equal(term | trunc, ref_done)
+    for step, trunc, ref_infos, infos in _stepped_alike(sb3, venv, seed=11, steps=7):
         assert bool(trunc.all()) == (step == 4)
         if step == 4:
             for k in range(8):
@@ -131,3 +138,27 @@ def test_bad_input_is_refused_with_the_parameter_named():
     with pytest.raises(ValueError, match=r"actions: shape \(8, 6\); expected \(num_envs, 6\) = \(4, 6\)"):
         venv.step(np.zeros((8, 6), np.float32))
     venv.close()
+
+
+LINE_ID = "monorail_env:MonorailLinePerCar-v1"
+
+
+def test_the_line_ids_cars_are_the_sb3_view_of_line_trains_with_each_cars_preview():
+    """``MonorailLinePerCar-v1``: the cars of MonorailLine-v1 trains (each car its own route preview),
+    in SAME_STEP the SB3 view's observations, rewards and ends with the same seeds; ``gym.make`` refuses."""
+    from monorail_env.envs.line import MonorailLineEnv
+    from monorail_env.envs.per_car_vector import make_line_per_car_vector_env
+
+    venv = gym.make_vec(LINE_ID, num_envs=8, **SHORT)
+    trains = venv.unwrapped.trains
+    assert venv.num_envs == 8 and len(trains) == 2 and all(isinstance(t, MonorailLineEnv) for t in trains)
+    assert all(t.route_preview_at == "each_car" for t in trains)
+    venv.close()
+    with pytest.raises(ValueError, match=r"MonorailLinePerCar-v1 is a vector env of cars.*MonorailLine-v1"):
+        gym.make(LINE_ID)
+    line_kwargs = {**monorail_env.envs.LINE_ENV_SPECS["MonorailLine-v1"], "route_preview_at": "each_car", **SHORT}
+    sb3 = PerCarVecEnv([lambda: gym.make("monorail_env:MonorailLine-v1", **line_kwargs) for _ in range(2)])
+    same = make_line_per_car_vector_env(num_envs=8, autoreset_mode="SameStep", **line_kwargs)
+    assert len(list(_stepped_alike(sb3, same, seed=5, steps=6))) == 6
+    sb3.close()
+    same.close()
