@@ -142,7 +142,8 @@ def ride(args: argparse.Namespace, agent: Agent | None, obs_rms, seed: int) -> l
         obs, _, terminations, truncations, infos = envs.step(action)
         ended = np.logical_or(terminations, truncations) & ~done
         for c in np.nonzero(ended)[0]:
-            if not infos["_episode_summary"][c]:
+            mask = infos.get("_episode_summary")
+            if mask is None or not mask[c]:
                 raise RuntimeError(f"car sub-env {c}: its episode ended without an episode summary")
             summary = infos["episode_summary"]
             rows.append({"controller": "passive" if agent is None else "cleanrl_ppo", "seed": seed,

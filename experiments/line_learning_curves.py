@@ -18,8 +18,8 @@ Each run's saved policies (``agents.train.run_checkpoints``: its checkpoints, an
 run's own last validation rode, ``model.zip`` may be one update later) are ridden at up to
 ``--points`` evenly spaced saved steps, the last always among them. The runs of a group must be
 ridden at the same steps (their band and mean are over the same policies). With ``--cache DIR`` the
-checkpoint folders (named by their files' bytes, so a retrained run is copied afresh) and the
-finished episodes are kept there, so an interrupted run resumes.
+checkpoint folders (named by the run's path and their files' bytes, so a retrained run is copied
+afresh) and the finished episodes are kept there, so an interrupted run resumes.
 
 Writes ``curves.csv`` (one row per group, run, saved step and load), ``references.csv``,
 ``evaluation.csv`` (every car of every episode, as ``monorail evaluate`` writes it), ``curves.md``
@@ -80,13 +80,14 @@ def chosen_steps(steps: list[int], points: int) -> list[int]:
 
 def checkpoint_folder(run: Path, steps: int, model: Path, norm: Path, into: Path) -> Path:
     """A run folder (what ``ppo:<folder>`` reads) holding one saved step of ``run``, named by the
-    digest of every file it holds: kept if present, so a rerun reuses it, and a retrained run, whose
-    files differ, gets a folder of its own."""
+    digest of the run's path and of every file it holds: kept if present, so a rerun reuses it; a
+    retrained run, whose files differ, and a copy of a run elsewhere each get a folder of their own."""
     sources = {"model.zip": model, **({"vecnormalize.pkl": norm} if norm.is_file() else {}),
                **{name: run / name for name in RUN_RECORD_FILES}}
     digest = hashlib.sha256()
+    digest.update(str(run.resolve()).encode())  # two copies of one run are two runs
     for name, path in sources.items():
-        digest.update(name.encode() + b"\0" + path.read_bytes())
+        digest.update(b"\0" + name.encode() + b"\0" + path.read_bytes())
     folder = into / f"{run.name}_{steps}_{digest.hexdigest()[:12]}"
     if not (folder / "model.zip").is_file():
         stage = Path(tempfile.mkdtemp(prefix=".ckpt.", dir=into))
@@ -156,6 +157,11 @@ def check_episodes(df: pd.DataFrame, controllers: list[str], loads: list[str], s
     car). Episodes that ended early (a tyre lifted) are kept, counted in ``terminated_episodes``."""
     if df.empty:
         raise RuntimeError(f"no episode ran: {controllers}")
+    cars = df.groupby(["controller", "load_case", "seed"]).car.agg(["count", "nunique"])
+    n_cars = int(df["n_cars"].iloc[0]) if "n_cars" in df else int(cars["nunique"].max())
+    short = cars[(cars["count"] != n_cars) | (cars["nunique"] != n_cars)]
+    if not short.empty:
+        raise RuntimeError(f"episodes without one row per car ({n_cars}): {list(short.index[:3])}")
     ran = set(zip(df.controller, df.load_case, df.seed, strict=True))
     missing = [(c, load) for c in controllers for load in loads if any((c, load, s) not in ran for s in seeds)]
     if missing:
@@ -278,15 +284,14 @@ def main(argv: list[str] | None = None) -> int:
             shutil.rmtree(work, ignore_errors=True)
     check_episodes(df, controllers, loads, seeds)
     paired = evaluation_floors(df)
-    learned = paired[paired.controller.isin(meta)]
-    curves = pd.concat([pd.DataFrame([meta[c] for c in learned.controller]),
-                        learned[["load_case", *CHANGES]].reset_index(drop=True)], axis=1)
-    curves = curves.sort_values(["group", "run", "load_case", "steps"], kind="stable").reset_index(drop=True)
-    refs = paired[paired.controller.isin(references)][["controller", "load_case", *CHANGES]].reset_index(drop=True)
     ended = terminated_episodes(df)
-    curves["terminated_episodes"] = learned.merge(ended, on=["controller", "load_case"], how="left")[
-        "terminated_episodes"].to_numpy()
-    refs = refs.merge(ended, on=["controller", "load_case"], how="left")
+    paired = paired.merge(ended, on=["controller", "load_case"], how="left")  # each row its own count
+    learned = paired[paired.controller.isin(meta)].reset_index(drop=True)
+    curves = pd.concat([pd.DataFrame([meta[c] for c in learned.controller]),
+                        learned[["load_case", *CHANGES, "terminated_episodes"]]], axis=1)
+    curves = curves.sort_values(["group", "run", "load_case", "steps"], kind="stable").reset_index(drop=True)
+    refs = paired[paired.controller.isin(references)][["controller", "load_case", *CHANGES,
+                                                        "terminated_episodes"]].reset_index(drop=True)
     labels = pd.DataFrame([{"controller": c, **m} for c, m in meta.items()])
     df = df.merge(labels, on="controller", how="left")  # evaluation.csv says which run and step each row is
     df = df.astype({"training_seed": "Int64", "steps": "Int64"})  # blank, not NaN-as-float, on the references

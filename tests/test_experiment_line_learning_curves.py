@@ -4,6 +4,7 @@ as references from their own folders)."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import shutil
 
@@ -112,3 +113,54 @@ def test_each_curve_point_is_the_policy_saved_at_that_step(tmp_path):
                    "--workers", "1", "--cache", str(tmp_path / "cache"), "--out", str(out)]) == 0
     again = pd.read_csv(out / "curves.csv").set_index("steps")
     assert again.loc[100, cols].tolist() == refs.loc[f"ppo:{first}", cols].tolist()
+
+
+def test_each_point_carries_its_own_rows_through_the_sort(tmp_path, monkeypatch):
+    """With the episodes faked (no physics): two runs, their points sorted into the CSV, each with its
+    own change against passive and its own count of episodes that ended early."""
+    m = load_script("line_learning_curves")
+    runs = []
+    for name in ("b_run", "a_run"):  # listed against their sorted order
+        run = _records_only(tmp_path, name)
+        (run / "checkpoints").mkdir()
+        for sb3_steps in (400, 800):
+            (run / "checkpoints" / f"ppo_MonorailLine-v1_{sb3_steps}_steps.zip").write_bytes(name.encode())
+        runs.append(run)
+
+    def fake(controllers, scenarios, seeds, workers, cache):
+        rows = []
+        for k, ctrl in enumerate(controllers):
+            for sc, seed, car in itertools.product(scenarios, seeds, range(4)):
+                rows.append({"controller": ctrl, "grid_env_id": sc.env_id, "speed_kmh": float("nan"),
+                             "track_class": "B", "load_case": sc.load_case, "seed": seed, "car": car,
+                             "sperling_lateral": 2.0 + 0.01 * k, "sperling_vertical": 3.0, "d2_max": 0.5,
+                             "n_cars": 4,
+                             "terminated": "a_run_200_" in ctrl and sc.load_case == "AW3" and seed == seeds[0]})
+        return pd.DataFrame(rows)
+
+    monkeypatch.setattr(m, "_episodes", fake)
+    out = tmp_path / "out"
+    assert m.main(["--group", f"G={runs[0]},{runs[1]}", "--seeds", "2", "--loads", "AW0,AW3",
+                   "--cache", str(tmp_path / "cache"), "--out", str(out)]) == 0
+    curves = pd.read_csv(out / "curves.csv")
+    assert [(r.rsplit("/", 1)[-1], load, s) for r, load, s in zip(curves.run, curves.load_case, curves.steps,
+                                                                   strict=True)] == [
+        (run, load, s) for run in ("a_run", "b_run") for load in ("AW0", "AW3") for s in (100, 200)]
+    assert list(curves.terminated_episodes) == [0, 0, 0, 1, 0, 0, 0, 0]  # a_run, AW3, 200 k
+    # controllers were passive, the law, then b_run's 100 / 200, then a_run's: index k -> 2 + 0.01 k
+    want = {("b_run", 100): 2.02, ("b_run", 200): 2.03, ("a_run", 100): 2.04, ("a_run", 200): 2.05}
+    for r, s, d in zip(curves.run, curves.steps, curves.d_lateral_pct, strict=True):
+        assert d == pytest.approx(100 * (want[(r.rsplit("/", 1)[-1], s)] / 2.0 - 1))
+
+
+def test_an_episode_missing_a_car_is_refused():
+    m = load_script("line_learning_curves")
+    rows = [{"controller": c, "load_case": "AW0", "seed": 1, "car": k, "n_cars": 4, "sperling_lateral": 2.0,
+             "sperling_vertical": 3.0, "d2_max": 0.5, "terminated": False} for c in ("passive", "x") for k in range(4)]
+    df = pd.DataFrame(rows[:-1])
+    with pytest.raises(RuntimeError, match=r"without one row per car \(4\)"):
+        m.check_episodes(df, ["passive", "x"], ["AW0"], [1])
+    m.check_episodes(pd.DataFrame(rows), ["passive", "x"], ["AW0"], [1])
+    missing = r"no episode on MonorailLine-v1 for \[\('passive', 'AW3'\), \('x', 'AW3'\)\]"
+    with pytest.raises(RuntimeError, match=missing):
+        m.check_episodes(pd.DataFrame(rows), ["passive", "x"], ["AW0", "AW3"], [1])

@@ -778,7 +778,7 @@ def conditions_of_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, A
 
     # the single-env ids, and the vector-only ones where the package has them (a per-car id's trains)
     specs = {**envs.ENV_SPECS, **getattr(envs, "PER_CAR_ENV_SPECS", {})}
-    lines = getattr(envs, "LINE_ENV_SPECS", {})
+    lines = {**getattr(envs, "LINE_ENV_SPECS", {}), **getattr(envs, "PER_CAR_LINE_ENV_SPECS", {})}
     if env_id not in specs and env_id not in lines:
         raise ValueError(f"env id {env_id!r}: not a registered id; known: {[*specs, *lines]}")
     if env_id in lines:

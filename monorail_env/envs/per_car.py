@@ -25,9 +25,9 @@ scenario as it was. The vector envs of cars below are strict: every unknown key 
 
 ``PerCarVecEnv`` turns ``k`` such trains into an SB3 ``VecEnv`` of ``k * n_cars`` sub-envs (each car
 one sub-env), which is how single-agent libraries train a shared-weight policy: ``n_cars`` samples
-per train step. Its Gymnasium counterpart is the id ``MonorailTrainPerCar-v1``
-(``gym.make_vec(..., num_envs=k * n_cars)``, ``per_car_vector.py``). ``per_car_policy_action`` runs a
-shared policy on a base env's full observation.
+per train step. Its Gymnasium counterparts are the ids ``MonorailTrainPerCar-v1`` and, for the line
+task, ``MonorailLinePerCar-v1`` (``gym.make_vec(..., num_envs=k * n_cars)``, ``per_car_vector.py``).
+``per_car_policy_action`` runs a shared policy on a base env's full observation.
 """
 
 from __future__ import annotations

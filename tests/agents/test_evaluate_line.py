@@ -84,6 +84,8 @@ def test_training_conditions_of_a_line_id():
         "track": "chongqing_line3 generated", "n_cars": 4, "ctrl_dt": 0.01}
     assert conditions_of_kwargs(LINE, {"route": "reference", "track_classes": ["B"], "load_cases": ["AW3"]})[
         "track"] == "chongqing_line3 reference"
+    # the line's per-car id: the line's conditions (its kwargs differ only in each car's preview)
+    assert conditions_of_kwargs("MonorailLinePerCar-v1", {}) == conditions_of_kwargs(LINE, {})
 
 
 def test_passive_and_modal_skyhook_ride_the_same_window_for_the_same_seed():
