@@ -40,7 +40,7 @@ from typing import Any
 from monorail_env.agents import evaluate
 from monorail_env.agents.floors import EVALUATION_KEYS, evaluation_floors
 from monorail_env.agents.residual import Gate
-from monorail_env.agents.train import RUN_RECORD_FILES, policy_folder
+from monorail_env.agents.train import checkpoint_run_folder, policy_folder
 from monorail_env.resume import JobCache, staged_outputs
 
 POLICY = "ppo:default"
@@ -83,18 +83,9 @@ def policy_run_folder(policy: str, where: Path) -> tuple[Path, str]:
         return policy_folder(algo, name), policy
     if not path.is_file():
         raise ValueError(f"--policy {policy!r}: no checkpoint {path}")
-    run = path.parent.parent
     norm = path.with_name(f"{match['prefix']}_vecnormalize_{match['steps']}_steps.pkl")
-    # the algorithm and the checkpoint's own path in the name: a kept --cache never serves another run's model
-    tag = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]
-    folder = where / f"checkpoint_{algo}_{tag}_{match['steps']}"
-    if not folder.is_dir():
-        folder.mkdir(parents=True)
-        shutil.copy(path, folder / "model.zip")
-        if norm.is_file():
-            shutil.copy(norm, folder / "vecnormalize.pkl")
-        for record in RUN_RECORD_FILES:
-            shutil.copy(run / record, folder / record)
+    # named by the run's path and the files' bytes: a kept --cache never serves another run's model
+    folder = checkpoint_run_folder(path.parent.parent, f"checkpoint_{algo}_{match['steps']}", path, norm, where)
     return folder, f"{algo}:{folder}"
 
 

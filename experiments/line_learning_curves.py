@@ -29,7 +29,6 @@ and ``curves.png``; staged, then moved in whole.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import shutil
 import tempfile
@@ -42,7 +41,12 @@ import pandas as pd
 from monorail_env.agents import evaluate as ev
 from monorail_env.agents.evaluate import LINE_CLASSES, LINE_SPEED_KMH, Scenario, evaluate
 from monorail_env.agents.floors import evaluation_floors
-from monorail_env.agents.train import RUN_RECORD_FILES, OutOfTrainingConditionsWarning, run_checkpoints
+from monorail_env.agents.train import (
+    RUN_RECORD_FILES,
+    OutOfTrainingConditionsWarning,
+    checkpoint_run_folder,
+    run_checkpoints,
+)
 from monorail_env.config.schema import LOAD_CASES
 from monorail_env.plotting import pyplot
 from monorail_env.resume import JobCache, staged_outputs
@@ -76,29 +80,6 @@ def chosen_steps(steps: list[int], points: int) -> list[int]:
         return list(steps)
     index = np.unique(np.round(np.linspace(len(steps) - 1, 0, points)).astype(int))
     return [steps[i] for i in index]
-
-
-def checkpoint_folder(run: Path, steps: int, model: Path, norm: Path, into: Path) -> Path:
-    """A run folder (what ``ppo:<folder>`` reads) holding one saved step of ``run``, named by the
-    digest of the run's path and of every file it holds: kept if present, so a rerun reuses it; a
-    retrained run, whose files differ, and a copy of a run elsewhere each get a folder of their own."""
-    sources = {"model.zip": model, **({"vecnormalize.pkl": norm} if norm.is_file() else {}),
-               **{name: run / name for name in RUN_RECORD_FILES}}
-    digest = hashlib.sha256()
-    digest.update(str(run.resolve()).encode())  # two copies of one run are two runs
-    for name, path in sources.items():
-        digest.update(b"\0" + name.encode() + b"\0" + path.read_bytes())
-    folder = into / f"{run.name}_{steps}_{digest.hexdigest()[:12]}"
-    if not (folder / "model.zip").is_file():
-        stage = Path(tempfile.mkdtemp(prefix=".ckpt.", dir=into))
-        try:
-            for name, path in sources.items():
-                shutil.copy(path, stage / name)
-            shutil.rmtree(folder, ignore_errors=True)
-            stage.rename(folder)
-        finally:
-            shutil.rmtree(stage, ignore_errors=True)
-    return folder
 
 
 def _unique(flag: str, values: list[str]) -> list[str]:
@@ -274,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
                 info = json.loads((run / "train_info.json").read_text())
                 saved = run_checkpoints(run)
                 for steps in chosen[run]:
-                    folder = checkpoint_folder(run, steps, *saved[steps], work / "policies")
+                    folder = checkpoint_run_folder(run, f"{run.name}_{steps}", *saved[steps], work / "policies")
                     meta[f"{info['algo']}:{folder}"] = {"group": name, "run": str(run), "training_seed": info["seed"],
                                                        "algo": info["algo"], "steps": steps}
         controllers = ["passive", *references, *meta]

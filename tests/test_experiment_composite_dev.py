@@ -69,3 +69,23 @@ def test_envs_and_loads_keep_that_part_of_the_grid(monkeypatch, tmp_path, capsys
     sac = [c for c in seen["controllers"] if c.startswith("sac:")]
     # the composite and its gated copy, both SAC
     assert len(sac) == 2 and not any(c.startswith("ppo:") for c in seen["controllers"])
+
+
+def test_a_checkpoint_policy_is_copied_into_a_run_folder_of_its_own(tmp_path):
+    """``--policy ppo:<run>/checkpoints/<zip>``: the checkpoint, its statistics and the run's records in
+    a run folder; a retrained checkpoint at the same path gets a new one (a kept cache never serves it)."""
+    m = load_script("composite_dev")
+    source = policy_folder("ppo", "default")
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    for record in ("env_kwargs.json", "train_info.json"):
+        (run / record).write_bytes((source / record).read_bytes())
+    ckpt = run / "checkpoints" / "ppo_MonorailLine-v1_400_steps.zip"
+    ckpt.write_bytes(b"first")
+    (run / "checkpoints" / "ppo_MonorailLine-v1_vecnormalize_400_steps.pkl").write_bytes(b"norm")
+    folder, controller = m.policy_run_folder(f"ppo:{ckpt}", tmp_path / "where")
+    assert controller == f"ppo:{folder}" and (folder / "model.zip").read_bytes() == b"first"
+    assert (folder / "vecnormalize.pkl").read_bytes() == b"norm" and (folder / "env_kwargs.json").is_file()
+    ckpt.write_bytes(b"retrained")
+    again, _ = m.policy_run_folder(f"ppo:{ckpt}", tmp_path / "where")
+    assert again != folder and (again / "model.zip").read_bytes() == b"retrained"

@@ -60,20 +60,6 @@ def test_a_group_names_run_folders_and_anything_else_is_refused(tmp_path):
         m._loads("AW0,AW0")
 
 
-def test_a_checkpoint_folder_is_named_by_its_files_so_a_retrained_run_is_copied_afresh(tmp_path):
-    m = load_script("line_learning_curves")
-    run = _records_only(tmp_path)
-    model, norm = run / "m.zip", run / "n.pkl"
-    model.write_bytes(b"first")
-    first = m.checkpoint_folder(run, 100, model, norm, tmp_path)
-    assert m.checkpoint_folder(run, 100, model, norm, tmp_path) == first  # kept: a rerun reuses it
-    assert (first / "model.zip").read_bytes() == b"first" and not (first / "vecnormalize.pkl").exists()
-    model.write_bytes(b"retrained")
-    second = m.checkpoint_folder(run, 100, model, norm, tmp_path)
-    assert second != first and (second / "model.zip").read_bytes() == b"retrained"
-    assert not list(tmp_path.glob(".ckpt.*"))  # no staging folder left behind
-
-
 @pytest.mark.slow
 def test_each_curve_point_is_the_policy_saved_at_that_step(tmp_path):
     """A run folder whose checkpoint is one policy and whose final model is another: the curve's two

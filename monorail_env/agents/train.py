@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import hashlib
 import json
 import logging
 import math
@@ -367,6 +368,32 @@ def run_checkpoints(run: str | os.PathLike[str], final_steps: int | None = None)
 
 #: Files of a run folder that a policy needs (``load_policy``), besides its model and statistics.
 RUN_RECORD_FILES = ("env_kwargs.json", "train_info.json")
+
+
+def checkpoint_run_folder(run: str | os.PathLike[str], label: str, model: str | os.PathLike[str],
+                          norm: str | os.PathLike[str], into: str | os.PathLike[str]) -> Path:
+    """A run folder (what ``<algo>:<folder>`` reads) holding one saved policy of ``run`` (``model``,
+    its statistics ``norm`` where present, and the run's records), as ``into/<label>_<digest>``, the
+    digest of the run's path and of every file it holds: kept if present, so a rerun reuses it; a
+    retrained run, whose files differ, and a copy of a run elsewhere each get a folder of their own."""
+    run, model, norm, into = Path(run), Path(model), Path(norm), Path(into)
+    sources = {"model.zip": model, **({"vecnormalize.pkl": norm} if norm.is_file() else {}),
+               **{name: run / name for name in RUN_RECORD_FILES}}
+    digest = hashlib.sha256(str(run.resolve()).encode())  # two copies of one run are two runs
+    for name, path in sources.items():
+        digest.update(b"\0" + name.encode() + b"\0" + path.read_bytes())
+    folder = into / f"{label}_{digest.hexdigest()[:12]}"
+    if not (folder / "model.zip").is_file():
+        into.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".ckpt.", dir=into))
+        try:
+            for name, path in sources.items():
+                shutil.copy(path, stage / name)
+            shutil.rmtree(folder, ignore_errors=True)
+            stage.rename(folder)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+    return folder
 
 
 def select_checkpoint(run: str | os.PathLike[str], out: str | os.PathLike[str],

@@ -199,7 +199,6 @@ def make_line_per_car_vector_env(num_envs: int = 1, num_threads: int | None = No
 def _cars_of_trains(train_class: type, num_envs: Any, num_threads: int | None, comfort_point_power: float,
                     autoreset_mode: str | AutoresetMode, env_kwargs: dict[str, Any]) -> PerCarVectorEnv:
     """``num_envs / n_cars`` trains of ``train_class`` as a ``PerCarVectorEnv``, every argument checked."""
-    MonorailTrainEnv = train_class  # noqa: N806 - the class a bad n_cars is built with, for its own error
     if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
         raise ValueError(f"num_envs = {num_envs!r}: must be a positive int, the number of cars (n_cars per train)")
     if "max_episode_steps" in env_kwargs:
@@ -208,7 +207,7 @@ def _cars_of_trains(train_class: type, num_envs: Any, num_threads: int | None, c
     n_cars = env_kwargs.get("n_cars", EnvSettings.n_cars)
     first = None
     if isinstance(n_cars, bool) or not isinstance(n_cars, int) or n_cars < 1:
-        first = MonorailTrainEnv(**env_kwargs)  # the env's own error for a bad n_cars, or its value
+        first = train_class(**env_kwargs)  # the env's own error for a bad n_cars, or its value
         n_cars = first.simulator.scenario.n_cars
     if num_envs % n_cars:
         if first is not None:
@@ -216,7 +215,7 @@ def _cars_of_trains(train_class: type, num_envs: Any, num_threads: int | None, c
         raise ValueError(f"num_envs = {num_envs}: counts cars, so it must be a multiple of n_cars = {n_cars} "
                          f"(num_envs = n_cars * trains, e.g. {2 * n_cars} for 2 trains)")
     n_trains = int(num_envs) // n_cars
-    make = functools.partial(MonorailTrainEnv, **env_kwargs)
+    make = functools.partial(train_class, **env_kwargs)
     fns: list[Callable[[], gym.Env]] = [make] * n_trains
     if first is not None:
         built = first

@@ -103,3 +103,20 @@ def test_at_the_final_step_the_checkpoint_is_listed_and_a_run_with_no_saved_poli
         path.unlink()
     with pytest.raises(ValueError, match=r"no saved policy \(model.zip or a checkpoint\) at a step"):
         select_checkpoint(run, tmp_path / "none")
+
+
+def test_a_checkpoint_run_folder_is_named_by_its_files_so_a_retrained_run_is_copied_afresh(tmp_path):
+    from monorail_env.agents.train import checkpoint_run_folder
+
+    run = _run(tmp_path, per_car=True)
+    model, norm = run / "m.zip", run / "n.pkl"
+    model.write_bytes(b"first")
+    into = tmp_path / "folders"
+    first = checkpoint_run_folder(run, "run_100", model, norm, into)
+    assert checkpoint_run_folder(run, "run_100", model, norm, into) == first  # kept: a rerun reuses it
+    assert (first / "model.zip").read_bytes() == b"first" and not (first / "vecnormalize.pkl").exists()
+    assert (first / "train_info.json").read_text() == (run / "train_info.json").read_text()
+    model.write_bytes(b"retrained")
+    second = checkpoint_run_folder(run, "run_100", model, norm, into)
+    assert second != first and (second / "model.zip").read_bytes() == b"retrained"
+    assert not list(into.glob(".ckpt.*"))  # no staging folder left behind
