@@ -15,7 +15,13 @@ sets another load case for all of them) on every condition:
   influential ones, docs/fidelity.md §4) drawn uniformly (log-uniformly where the study does) in
   their plausible ranges, every other value the default's, as ``vehicle_overrides=``;
 * ``noise low`` / ``noise high``: the default vehicle with white noise on the observed
-  accelerometers (``sensor_noise_std``, linear m/s² and angular rad/s², ``NOISE_LEVELS``).
+  accelerometers (``sensor_noise_std``, linear m/s² and angular rad/s², ``NOISE_LEVELS``);
+* ``graded line`` (``--gradients``; line scenarios only): the default vehicle on the reference line
+  with the line file's grades and vertical curves (``MonorailLine-v1``'s ``gradients=True``), which
+  no controller was tuned or trained on (their lines were level).
+
+``--scenarios 3`` adds the reference line (``MonorailLine-v1``, class B, a 25 s window drawn from
+each seed) to the three default scenarios' choice.
 
 Paired: on each condition, every controller rides the same beams (the same seeds) on the same
 vehicle as passive. Per condition, scenario and controller: the change of the car-mean Sperling
@@ -46,7 +52,7 @@ import numpy as np
 import pandas as pd
 
 from monorail_env.agents import evaluate as ev
-from monorail_env.agents.evaluate import Scenario, own_duration_s, run_episode
+from monorail_env.agents.evaluate import LINE_SPEED_KMH, Scenario, own_duration_s, run_episode
 from monorail_env.agents.floors import MAX_D2_RISE, MAX_INDEX_RISE_PCT, paired_change
 from monorail_env.agents.train import OutOfTrainingConditionsWarning
 from monorail_env.analysis.sensitivity import overrides_for, to_values
@@ -58,8 +64,12 @@ from monorail_env.resume import JobCache, staged_outputs
 CONTROLLERS = "passive,modal_skyhook,ppo:default"
 #: The scenarios: issue 27's training point, the low-speed smooth-beam corner where the law and the
 #: earlier PPO rode worse than passive, and the R100 route (its own speed and class).
+#: Index 3, the reference line, is chosen with ``--scenarios`` (the default set is the first three).
 SCENARIOS = (Scenario("MonorailTrain-v1", 80.0, "B", "AW0"), Scenario("MonorailTrain-v1", 20.0, "A", "AW0"),
-             Scenario("MonorailCurve-v1", 36.0, "A", "AW0"))
+             Scenario("MonorailCurve-v1", 36.0, "A", "AW0"), Scenario("MonorailLine-v1", LINE_SPEED_KMH, "B", "AW0"))
+DEFAULT_SCENARIOS = (0, 1, 2)
+#: The graded line's condition (``--gradients``): env kwargs for line scenarios only.
+GRADED_LINE = "graded line"
 #: The influential [E] values: the four the sensitivity study's Sobol stage took from its Morris
 #: ranking (docs/fidelity.md §4): the coupler joints' rotational stiffness (most of the comfort
 #: statistics' variance), the running tyres' radial stiffness (the curve's D1), the secondary vertical
@@ -112,8 +122,9 @@ def draw_values(k: int, seed: int, paths: tuple[str, ...] = INFLUENTIAL) -> np.n
 
 def conditions(draws: int = 4, draw_seed: int = 0, paths: tuple[str, ...] = INFLUENTIAL,
                calibrated: tuple[str, ...] = CALIBRATED_VEHICLES,
-               noise: dict[str, tuple[float, float]] | None = None) -> list[Condition]:
-    """The default vehicle, the calibrated variants, the drawn vehicles and the noise levels."""
+               noise: dict[str, tuple[float, float]] | None = None, gradients: bool = False) -> list[Condition]:
+    """The default vehicle, the calibrated variants, the drawn vehicles, the noise levels and
+    (``gradients``) the graded line."""
     out = [Condition("default", "default", note="chongqing_line3, noiseless sensors")]
     out += [Condition(f"calibrated {v}", "calibrated", json.dumps({"vehicle": v}), f"vehicle={v}") for v in calibrated]
     for i, values in enumerate(draw_values(draws, draw_seed, paths)):
@@ -124,6 +135,9 @@ def conditions(draws: int = 4, draw_seed: int = 0, paths: tuple[str, ...] = INFL
     for name, pair in (NOISE_LEVELS if noise is None else noise).items():
         out.append(Condition(name, "noise", json.dumps({"sensor_noise_std": list(pair)}),
                              f"sensor_noise_std = ({pair[0]:g} m/s², {pair[1]:g} rad/s²)"))
+    if gradients:
+        out.append(Condition(GRADED_LINE, "gradients", json.dumps({"gradients": True}),
+                             "the reference line with the line file's grades (gradients=True); line scenarios only"))
     return out
 
 
@@ -134,8 +148,12 @@ def jobs(controllers: list[str], scenarios: tuple[Scenario, ...] | list[Scenario
          conds: list[Condition], duration_s: float | None = None) -> list[Job]:
     """Every (controller, scenario, seed, duration, condition) episode; ``duration_s`` None: each
     scenario's own (``evaluate.own_duration_s``: 20 s on the straight, the whole R100 route)."""
+    if any(c.kind == "gradients" for c in conds) and not any(ev.is_line(sc.env_id) for sc in scenarios):
+        raise ValueError("the graded line needs a line scenario (--scenarios 3)")
     out = []
     for cond, sc, ctrl, seed in itertools.product(conds, scenarios, controllers, seeds):
+        if cond.kind == "gradients" and not ev.is_line(sc.env_id):
+            continue  # grades are a line's: the straight and the curve ids have none
         env_id, why = ev.run_env_id(ctrl, sc)
         if env_id != sc.env_id:
             raise ValueError(f"controller {ctrl!r} runs {env_id} on {sc.env_id} ({why or 'another version'}): "
@@ -170,7 +188,9 @@ def run_study(job_list: list[Job], workers: int = 1, cache: Any = None, progress
 
 def paired(df: pd.DataFrame) -> pd.DataFrame:
     """One row per episode: its car-mean Sperling indices and D2 maximum, passive's on the same
-    condition, scenario and seed beside them, and the changes (passive's own row: 0 by construction)."""
+    condition, scenario and seed beside them, and the changes (passive's own row: 0 by construction).
+    A line's NaN speed becomes -1, so that its rows are grouped (a NaN key would drop them)."""
+    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))
     episode = df.groupby([*KEYS, "controller", "seed"], sort=False).agg(
         lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
         d2=("d2_max", "max"), env_id=("env_id", "first")).reset_index()
@@ -200,6 +220,8 @@ def summary(pairs: pd.DataFrame) -> pd.DataFrame:
 
 
 def _scenario_label(env_id: str, speed_kmh: float, track_class: str, load_case: str) -> str:
+    if ev.is_line(env_id):
+        return f"reference line {track_class} {load_case}"
     name = "R100 route" if env_id.startswith("MonorailCurve") else "straight"
     return f"{name} {speed_kmh:g} km/h {track_class} {load_case}"
 
@@ -285,7 +307,7 @@ def figure(table: pd.DataFrame, conds: list[Condition], path: Path) -> Path | No
 
 def passive_noise_check(df: pd.DataFrame) -> bool | None:
     """Whether passive's rows on every noise condition equal its default-vehicle rows (None: not run)."""
-    p = df[df.controller == "passive"]
+    p = df[df.controller == "passive"].assign(speed_kmh=lambda d: d["speed_kmh"].fillna(-1.0))
     cols = ["sperling_lateral", "sperling_vertical", "d2_max"]
     on = ["grid_env_id", "speed_kmh", "track_class", "load_case", "seed", "car"]
     base = p[p.condition == "default"][on + cols]
@@ -322,10 +344,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="the drawn parameters (paths of analysis.sensitivity_ranges.PARAMETERS)")
     parser.add_argument("--no-calibrated", action="store_true", help="leave out the calibrated vehicle(s)")
     parser.add_argument("--no-noise", action="store_true", help="leave out the sensor-noise conditions")
+    parser.add_argument("--gradients", action="store_true",
+                        help="add the graded line (the reference line with its file's grades; needs --scenarios 3)")
     parser.add_argument("--duration-s", type=float, default=None,
                         help="seconds per episode (default: each id's own: 20 s straight, the whole R100 route)")
     parser.add_argument("--scenarios", default=None,
-                        help="indices into the scenarios (0: 80 km/h B, 1: 20 km/h A, 2: R100), e.g. 0,2")
+                        help="indices into the scenarios (0: 80 km/h B, 1: 20 km/h A, 2: R100, 3: the reference "
+                             "line; default 0,1,2), e.g. 0,2")
     parser.add_argument("--load", default=None, help="one load case for every scenario, e.g. AW3 (default: AW0)")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--out", default="runs/robustness")
@@ -340,7 +365,7 @@ def main(argv: list[str] | None = None) -> int:
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     if "passive" not in controllers:
         controllers.insert(0, "passive")
-    scenarios: list[Scenario] = list(SCENARIOS)
+    scenarios: list[Scenario] = [SCENARIOS[i] for i in DEFAULT_SCENARIOS]
     if args.scenarios is not None:
         try:
             scenarios = [SCENARIOS[int(i)] for i in args.scenarios.split(",") if i.strip()]
@@ -353,7 +378,7 @@ def main(argv: list[str] | None = None) -> int:
     paths = tuple(p.strip() for p in args.parameters.split(",") if p.strip())
     try:
         conds = conditions(args.draws, args.draw_seed, paths, () if args.no_calibrated else CALIBRATED_VEHICLES,
-                           {} if args.no_noise else None)
+                           {} if args.no_noise else None, args.gradients)
         for ctrl in controllers:
             ev.run_env_id(ctrl, scenarios[0])  # a bad name or policy folder is refused before any episode
     except ValueError as exc:

@@ -152,3 +152,29 @@ def test_load_sets_every_scenarios_load_case_and_a_bad_one_is_refused(m, monkeyp
                                  Scenario("MonorailCurve-v1", 36.0, "A", "AW3")]
     with pytest.raises(SystemExit):
         m.main(["--controllers", "passive", "--load", "AW9", "--out", str(tmp_path / "o")])
+
+
+def test_the_graded_line_runs_on_the_line_alone_and_its_rows_are_kept(m, tmp_path):
+    """``--gradients`` adds the graded reference line: it rides line scenarios only (a straight one
+    gets none of its episodes), a study with no line scenario is refused, the line's NaN speed keeps
+    its rows through the pairing, and the grades change passive's ride on the same window."""
+    conds = m.conditions(draws=0, calibrated=(), noise={}, gradients=True)
+    assert [c.name for c in conds] == ["default", "graded line"]
+    line, straight = m.SCENARIOS[3], m.SCENARIOS[0]
+    job_list = m.jobs(["passive", "modal_skyhook"], [straight, line], [m.SEED_BASE], conds, duration_s=1.0)
+    assert sorted((j[4].name, j[1].env_id) for j in job_list) == sorted(
+        [("default", "MonorailTrain-v1")] * 2 + [("default", "MonorailLine-v1")] * 2
+        + [("graded line", "MonorailLine-v1")] * 2)
+    with pytest.raises(ValueError, match="needs a line scenario"):
+        m.jobs(["passive"], [straight], [m.SEED_BASE], conds)
+    line_jobs = [j for j in job_list if j[1] == line]
+    df = m.run_study(line_jobs, workers=1, progress=False)
+    table = m.write_outputs(df, conds, tmp_path / "out", "test", 1.0, [m.SEED_BASE])
+    assert len(m.paired(df)) == 4
+    assert set(table.condition) == {"default", "graded line"} and (table.speed_kmh == -1.0).all()
+    p = df[df.controller == "passive"].groupby("condition").sperling_vertical.mean()
+    assert p["graded line"] != p["default"]
+    law = table[(table.controller == "modal_skyhook")].set_index("condition")
+    assert law.loc["graded line", "shift_vertical_pts"] == pytest.approx(
+        law.loc["graded line", "d_vertical_pct"] - law.loc["default", "d_vertical_pct"])
+    assert "| graded line | reference line B AW0 | modal_skyhook |" in (tmp_path / "out" / "robustness.md").read_text()

@@ -828,6 +828,8 @@ def _line_conditions(spec: dict[str, Any], env_kwargs: dict[str, Any]) -> dict[s
     merged = {**EnvSettings().kwargs(), **own, **spec, **env_kwargs}
     route = "reference" if merged["route"] == "reference" else (
         "generated" if merged["route_seed"] is None else f"generated seed {merged['route_seed']}")
+    if merged.get("gradients"):
+        route += " graded"  # a line policy trained on level routes is told when it climbs
     return {"speed_kmh": "line profile", "track_class": "/".join(str(c) for c in merged["track_classes"]),
             "load_case": "/".join(merged["load_cases"]), "track": f"{Path(os.fspath(merged['line'])).stem} {route}",
             "n_cars": int(merged["n_cars"]), "ctrl_dt": float(merged["ctrl_dt"])}

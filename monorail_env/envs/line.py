@@ -20,6 +20,12 @@ The reward and the v1 observations are ``MonorailTrainEnv``'s; added, each an op
   one controller per car reads (``per_car.MonorailPerCarEnv`` gives each agent its car's channels and
   the train's shared ones, such as ``speed_mps``).
 
+Gradients (``gradients``, off by default: routes are level, as through 0.17.0): the line file's
+vertical alignment, grades up to its maximum joined by vertical curves, on the reference route and
+on every generated one (drawn from the route's seed; the same plan). The cars then climb and
+descend, gravity acts along the beam and the speed controller feeds its force forward
+(``physics.speed_reference``); the observations and the reward are unchanged.
+
 An episode also ends (truncated, ``"station_stop"``) when the planned speed at the head car falls
 below the line's ``min_episode_speed_kmh`` on the approach to a station; windows start where the
 planned speed is above it with room to settle and run. The base env's ``speed_kmh``, ``load_case``,
@@ -27,7 +33,8 @@ planned speed is above it with room to settle and run. The base env's ``speed_km
 
 Version History: v1 (0.6.0) the first line id; 0.7.0 the optional kwarg ``route_preview_at``
 (default ``"head_car"``, the 0.6.0 observation), and the threaded vector envs step it in phases
-(the same episodes).
+(the same episodes); 0.18.0 the optional kwarg ``gradients`` (default ``False``: the level routes
+and episodes of before).
 """
 
 from __future__ import annotations
@@ -48,7 +55,7 @@ from ..physics.simulator import MAX_SETTLE_S, SETTLE_AFTER_FADE_S, START_MARGIN_
 from ..physics.speed_reference import ProfileFollower
 from ..track.alignment import SampledAlignment
 from ..track.route import DEFAULT_LINE, Line, Route, SpeedProfile, load_line
-from ..vehicle.layout import build_layout
+from ..vehicle.layout import GRAVITY_MPS2, TrainLayout, build_layout
 from .monorail_train import MonorailTrainEnv
 from .route_observations import PREVIEW_AT, PREVIEW_DISTANCES_M, RouteObservations
 from .settings import EnvSettings
@@ -67,6 +74,23 @@ MIN_RUN_AFTER_SETTLE_S = 5.0
 ROUTE_CACHE = 8
 #: Simulator pairs of other load cases kept per env besides the one in use (so each load case has one).
 SPARE_SIMULATORS = len(LOAD_CASES) - 1
+
+
+def gravity_along_mps2(route: Route, layout: TrainLayout) -> Any:
+    """For a graded route: the head car's position -> the train's mean g sin(gamma) over its cars
+    (m/s^2, mass-weighted, > 0 climbing), each car at its own position; None on a level route."""
+    if route.vertical is None:
+        return None
+    vertical = route.vertical
+    offsets = np.array([car.s_offset_m for car in layout.cars])
+    masses = np.array([car.total_mass_kg for car in layout.cars])
+    weights = GRAVITY_MPS2 * masses / masses.sum()
+
+    def along(s_m: float) -> float:
+        g = vertical.grade(s_m - offsets)
+        return float(weights @ (g / np.sqrt(1.0 + g * g)))  # sin(atan(g))
+
+    return along
 
 
 def _choices(name: str, value: Any, allowed: Sequence[Any]) -> tuple[Any, ...]:
@@ -103,6 +127,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         route_preview_at: str = "head_car",
         observe_speed: bool = True,
         episode_duration: float = 25.0,
+        gradients: bool = False,
         **kwargs: Any,
     ) -> None:
         owned = sorted(set(kwargs) & set(LINE_OWNED))
@@ -113,6 +138,13 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
             self._line: Line = load_line(line)
         except ConfigError as exc:
             raise ValueError(str(exc)) from None
+        if not isinstance(gradients, bool | np.bool_):
+            raise ValueError(f"gradients = {gradients!r}: must be True (the line file's grades) or False (level)")
+        self._gradients = bool(gradients)
+        try:
+            self._reference_route = self._line.graded_reference if self._gradients else self._line.reference
+        except ValueError as exc:
+            raise ValueError(f"{exc}; leave gradients False or give the line one") from None
         self._line_kwargs: dict[str, Any] = {}
         self._set_line_options({"route": route, "route_seed": route_seed, "window_start_m": window_start_m,
                                 "load_cases": load_cases, "track_classes": track_classes})
@@ -130,7 +162,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         # the first episode's window, so that the constructor can build a train (reset draws anew)
         n_cars = int(kwargs.get("n_cars", 4))
         self._route_seed = -1 if route == "reference" else (route_seed or 0)
-        self._route = self._line.reference if route == "reference" else self._generated(self._route_seed)
+        self._route = self._reference_route if route == "reference" else self._generated(self._route_seed)
         length_m, earliest_m = self._train_extent(kwargs, n_cars)
         self._fade_in_m = self._fade_in_length(kwargs.get("irregularity"))
         self._profile = self._speed_profile(self._route, length_m)
@@ -139,7 +171,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         super().__init__(speed_kmh=self._pose_speed_kmh(), load_case=self._line_kwargs["load_cases"][0],
                          track_class=first_class, observe_speed=observe_speed, episode_duration=episode_duration,
                          **kwargs)
-        self._user_kwargs = {**self.settings.kwargs(), "line": line, **route_observations}
+        self._user_kwargs = {**self.settings.kwargs(), "line": line, "gradients": self._gradients, **route_observations}
         for key in LINE_OWNED:
             self._user_kwargs.pop(key, None)
         self._set_pickle_kwargs()
@@ -179,7 +211,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         if route is None:
             if len(self._routes) >= ROUTE_CACHE:
                 self._routes.pop(next(iter(self._routes)))
-            route = self._routes[seed] = self._line.generate(seed)
+            route = self._routes[seed] = self._line.generate(seed, gradients=self._gradients)
         return route
 
     def _train_extent(self, cfg: Mapping[str, Any], n_cars: int) -> tuple[float, float]:
@@ -233,7 +265,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
     # ------------------------------------------------------------------ hooks of MonorailTrainEnv
     def _route_key(self) -> tuple[Any, ...]:
         """What identifies the current route (generated routes share a name: their seed tells them apart)."""
-        return ("reference",) if self._route is self._line.reference else ("generated", self._route_seed)
+        return ("reference",) if self._route is self._reference_route else ("generated", self._route_seed)
 
     def _alignment(self, ds_m: float) -> SampledAlignment:
         """The current route sampled every ``ds_m`` (m), kept per route (sampling one takes ~0.1 s)."""
@@ -317,7 +349,8 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         """A new follower of the plan for ``sim`` (one per simulator: each keeps its own state)."""
         traction = sim.vehicle.traction
         follower = ProfileFollower(self._profile, sim.layout.total_mass_kg / sim.scenario.n_cars,
-                                   traction.speed_gain_Nspm, traction.integral_gain_Npm)
+                                   traction.speed_gain_Nspm, traction.integral_gain_Npm,
+                                   gravity_along_mps2(self._route, sim.layout))
         self._followers[id(sim)] = follower
         return follower
 
@@ -343,6 +376,11 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
     @property
     def line(self) -> Line:
         return self._line
+
+    @property
+    def gradients(self) -> bool:
+        """Whether the routes carry the line file's grades (the ``gradients`` kwarg)."""
+        return self._gradients
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -370,7 +408,7 @@ class MonorailLineEnv(RouteObservations, MonorailTrainEnv):
         try:
             if lk["route"] == "reference":
                 route_seed = -1  # an int either way, so that a vector env batches it as one
-                route = self._line.reference
+                route = self._reference_route
             else:
                 route_seed = lk["route_seed"] if lk["route_seed"] is not None else int(rng.integers(0, 2**31 - 1))
                 route = self._generated(route_seed)

@@ -10,12 +10,18 @@ resistance, coupler dynamics). Without it, the PI lags a ramp and overshoots whe
 acceleration changes: on the reference line's jerk-limited plan, a rigid train with the shipped
 gains is 0.56 m/s off it where braking follows traction before the R100 curve, the whole 2 km/h
 operating margin (tests/physics/test_speed_reference.py); with it, within 0.05 m/s.
+
+On a graded route the force the plan needs includes gravity along the beam: ``gravity_along_mps2``
+gives, for the head car's position, the train's mean g sin(gamma) over its cars (mass-weighted, m/s^2,
+> 0 climbing), and ``m`` times it joins the feedforward, so a climb is not met by the integrator's
+lag alone.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
@@ -37,7 +43,8 @@ class ProfileFollower:
     """Set speeds along a speed plan (``track.route.SpeedProfile``) for one simulator; call ``reset``
     at each episode's start and the instance once per control step with the head car's position."""
 
-    def __init__(self, plan: Plan, mass_per_car_kg: float, kp_Nspm: float, ki_Npm: float) -> None:
+    def __init__(self, plan: Plan, mass_per_car_kg: float, kp_Nspm: float, ki_Npm: float,
+                 gravity_along_mps2: Callable[[float], float] | None = None) -> None:
         if not (math.isfinite(mass_per_car_kg) and mass_per_car_kg > 0):
             raise ValueError(f"mass_per_car_kg = {mass_per_car_kg!r}: must be > 0 kg")
         if not (math.isfinite(kp_Nspm) and kp_Nspm > 0):
@@ -45,6 +52,7 @@ class ProfileFollower:
         if not (math.isfinite(ki_Npm) and ki_Npm >= 0):
             raise ValueError(f"ki_Npm = {ki_Npm!r}: must be >= 0 N/m")
         self.plan = plan
+        self.gravity_along_mps2 = gravity_along_mps2
         self.mass_per_car_kg = float(mass_per_car_kg)
         self.kp, self.ki = float(kp_Nspm), float(ki_Npm)
         s = np.asarray(plan.s_m, dtype=float)
@@ -69,6 +77,9 @@ class ProfileFollower:
 
     def __call__(self, s_m: float, dt_s: float) -> float:
         """The set speed [m/s, >= 0] for the next ``dt_s`` seconds with the head car at ``s_m``."""
-        d = (self.mass_per_car_kg * self.acceleration_mps2(s_m) - self.ki * self._integral) / self.kp
+        need = self.acceleration_mps2(s_m)
+        if self.gravity_along_mps2 is not None:
+            need += self.gravity_along_mps2(s_m)
+        d = (self.mass_per_car_kg * need - self.ki * self._integral) / self.kp
         self._integral += d * dt_s
         return max(0.0, self.plan.speed_mps(s_m) + d)

@@ -1,5 +1,9 @@
 """Beam centreline geometry (plan curves, cant and grade) sampled as frames for the physics kernel.
 
+The grade comes either from the segments (one constant grade each: a kink where it changes) or
+from a ``VerticalProfile`` laid over them, the way a line is designed: a vertical alignment of
+grades joined by vertical curves, independent of the plan's straights and curves.
+
 World axes: x forward (initial direction), y left, z up. The arc length s [m] runs along the 3-D
 centreline of the beam's top (running) surface. Curvature is the heading rate dψ/ds [1/m] per metre
 of that centreline, positive for a curve to the left. The roll angle φ [rad] turns the lateral
@@ -16,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import InitVar, dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -33,6 +37,9 @@ MAX_CANT_RAD = 0.15
 #: Largest allowed |grade| (rise per run). [E] project limit, well above the 6 % design maximum of
 #: the Hitachi Large type (parameters.md §1.1).
 MAX_GRADE = 0.1
+#: Smallest allowed vertical curve radius [m]. [E] project limit: at the 80 km/h design speed it
+#: gives 1.0 m/s^2 of vertical acceleration, several times any metro comfort limit (0.1-0.3 m/s^2).
+MIN_VERTICAL_CURVE_RADIUS_M = 500.0
 #: Largest allowed sample spacing [m]. [E] project limit: the 1.5 m running wheelbase needs several
 #: samples; it matches TrackConfig.sample_spacing_m.
 MAX_DS_M = 1.0
@@ -104,6 +111,68 @@ class Segment:
         if self.cant_end_rad > self.cant_start_rad and k1 != 0.0:
             return k1
         return k1 if abs(k1) >= abs(k0) else k0
+
+
+@dataclass(frozen=True)
+class GradeChange:
+    """A point of vertical intersection: the grade becomes ``grade`` (rise per run) around ``at_m``."""
+
+    at_m: float
+    grade: float
+
+
+@dataclass(frozen=True, eq=False)
+class VerticalProfile:
+    """The beam's grade (rise per run) along its arc length s: ``start_grade``, then at each change
+    the new grade, reached through a vertical curve of ``vertical_curve_radius_m`` centred on the
+    change's point: over R |Δg| the grade is linear in s (the parabola of railway practice, whose
+    curvature is 1/R within a factor 1 + g², below 0.4 % at 6 %). Curves may not overlap."""
+
+    start_grade: float
+    changes: tuple[GradeChange, ...]
+    vertical_curve_radius_m: float
+
+    def __post_init__(self) -> None:
+        radius = number("vertical_curve_radius_m", self.vertical_curve_radius_m, MIN_VERTICAL_CURVE_RADIUS_M,
+                        unit="m")
+        grades = [number("start_grade", self.start_grade, -MAX_GRADE, MAX_GRADE)]
+        knots_s: list[float] = []
+        knots_g: list[float] = []
+        previous_end = -math.inf
+        for i, change in enumerate(self.changes):
+            if not isinstance(change, GradeChange):
+                raise invalid(f"changes[{i}]", change, "a GradeChange")
+            at = number(f"changes[{i}].at_m", change.at_m, 0.0, unit="m")
+            g = number(f"changes[{i}].grade", change.grade, -MAX_GRADE, MAX_GRADE)
+            half = 0.5 * radius * abs(g - grades[-1])
+            if at - half < max(previous_end, 0.0):
+                raise invalid(f"changes[{i}].at_m", at,
+                              f"at least {max(previous_end, 0.0) + half:g} m: its vertical curve (R {radius:g} m, "
+                              f"{2 * half:g} m long) may not start before s = 0 or overlap the previous one")
+            knots_s += [at - half, at + half]
+            knots_g += [grades[-1], g]
+            grades.append(g)
+            previous_end = at + half
+        s_arr, g_arr = np.array(knots_s or [0.0]), np.array(knots_g or [grades[0]])
+        for arr in (s_arr, g_arr):
+            arr.setflags(write=False)
+        object.__setattr__(self, "_knots_s", s_arr)
+        object.__setattr__(self, "_knots_g", g_arr)
+
+    @property
+    def knots_m(self) -> np.ndarray:
+        """Where each vertical curve starts and ends [m] (the grade is linear between knots)."""
+        return self._knots_s  # type: ignore[attr-defined]
+
+    @property
+    def end_grade(self) -> float:
+        """The grade after the last change."""
+        return float(self.changes[-1].grade) if self.changes else float(self.start_grade)
+
+    def grade(self, s_m: Any) -> Any:
+        """The grade at arc length s (a float for a float; the end grades beyond the knots)."""
+        out = np.interp(s_m, self._knots_s, self._knots_g)  # type: ignore[attr-defined]
+        return float(out) if np.ndim(out) == 0 else out
 
 
 def _direction_sign(direction: str) -> float:
@@ -259,14 +328,22 @@ def _signed_roll(segments: Sequence[Segment]) -> np.ndarray:
     return out
 
 
-def sample_alignment(segments: Sequence[Segment], ds_m: float = 0.25) -> SampledAlignment:
-    """Integrate the segments into centreline points and frames on a uniform grid of spacing ds_m."""
+def sample_alignment(segments: Sequence[Segment], ds_m: float = 0.25,
+                     vertical: VerticalProfile | None = None) -> SampledAlignment:
+    """Integrate the segments into centreline points and frames on a uniform grid of spacing ds_m;
+    ``vertical``: the grades of a vertical profile instead of the segments' own (which must be 0)."""
     if len(segments) == 0:
         raise invalid("segments", list(segments), "a non-empty list of Segment")
     for i, seg in enumerate(segments):
         if not isinstance(seg, Segment):
             raise invalid(f"segments[{i}]", seg, "a Segment")
     ds = number("ds_m", ds_m, 0.0, MAX_DS_M, lo_open=True, unit="m")
+    if vertical is not None:
+        if not isinstance(vertical, VerticalProfile):
+            raise invalid("vertical", vertical, "a VerticalProfile or None")
+        for i, seg in enumerate(segments):
+            if seg.grade != 0.0:
+                raise invalid(f"segments[{i}].grade", seg.grade, "0 when a vertical profile gives the grades")
 
     roll_ends = _signed_roll(segments)
     for i in range(1, len(segments)):
@@ -286,12 +363,14 @@ def sample_alignment(segments: Sequence[Segment], ds_m: float = 0.25) -> Sampled
                 f"to continue the roll of segments[{i - 1}] ({roll_ends[i - 1, 1]} rad signed; "
                 "cant must be continuous)",
             )
-    return _sample_alignment(segments, ds, roll_ends)
+    return _sample_alignment(segments, ds, roll_ends, vertical)
 
 
-def _sample_alignment(segments: Sequence[Segment], ds: float, roll_ends: np.ndarray | None = None) -> SampledAlignment:
+def _sample_alignment(segments: Sequence[Segment], ds: float, roll_ends: np.ndarray | None = None,
+                      vertical: VerticalProfile | None = None) -> SampledAlignment:
     """``sample_alignment`` on checked segments (continuous curvature and roll) and spacing ``ds``;
-    ``roll_ends``: their signed roll (``_signed_roll``), if already computed."""
+    ``roll_ends``: their signed roll (``_signed_roll``), if already computed; ``vertical``: a
+    checked profile whose grades replace the segments' zeros."""
     if roll_ends is None:
         roll_ends = _signed_roll(segments)
     lengths = np.array([seg.length_m for seg in segments])
@@ -326,17 +405,26 @@ def _sample_alignment(segments: Sequence[Segment], ds: float, roll_ends: np.ndar
 
     # Integrate dp/ds on intervals split at every grid point and segment boundary, so that the
     # integrand is smooth (analytic heading, constant grade) inside each interval.
-    breaks = np.union1d(s, np.clip(piece_start, 0.0, s[-1]))
+    # A vertical profile's knots split the intervals too: its grade is linear between them.
+    knots = np.clip(vertical.knots_m, 0.0, s[-1]) if vertical is not None else np.empty(0)
+    breaks = np.union1d(np.union1d(s, np.clip(piece_start, 0.0, s[-1])), knots)
     a, b = breaks[:-1], breaks[1:]
     idx_iv = piece_of(0.5 * (a + b))
     nodes, weights = np.polynomial.legendre.leggauss(_GAUSS_NODES)
     half = 0.5 * (b - a)
     x_nodes = (0.5 * (a + b))[:, None] + half[:, None] * nodes[None, :]
     psi_nodes = heading(x_nodes, idx_iv[:, None])
-    cos_g, sin_g = np.cos(gamma[idx_iv]), np.sin(gamma[idx_iv])
-    dx = half * cos_g * (np.cos(psi_nodes) @ weights)
-    dy = half * cos_g * (np.sin(psi_nodes) @ weights)
-    dz = 2.0 * half * sin_g
+    if vertical is None:
+        cos_g, sin_g = np.cos(gamma[idx_iv]), np.sin(gamma[idx_iv])
+        dx = half * cos_g * (np.cos(psi_nodes) @ weights)
+        dy = half * cos_g * (np.sin(psi_nodes) @ weights)
+        dz = 2.0 * half * sin_g
+    else:  # the elevation angle varies within an interval: integrated at the nodes as the heading is
+        gamma_nodes = np.arctan(vertical.grade(x_nodes))
+        cos_n = np.cos(gamma_nodes)
+        dx = half * ((cos_n * np.cos(psi_nodes)) @ weights)
+        dy = half * ((cos_n * np.sin(psi_nodes)) @ weights)
+        dz = half * (np.sin(gamma_nodes) @ weights)
     steps = np.column_stack([dx, dy, dz])
     position_breaks = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
     position = position_breaks[np.searchsorted(breaks, s)]
@@ -346,7 +434,8 @@ def _sample_alignment(segments: Sequence[Segment], ds: float, roll_ends: np.ndar
     psi = heading(s, idx)
     kappa = k0[idx] + dk[idx] * u
     roll = phi0[idx] + (phi1[idx] - phi0[idx]) * (u / piece_len[idx])
-    g = gamma[idx]
+    grade_arr = grades[idx] if vertical is None else np.asarray(vertical.grade(s), dtype=float)
+    g = gamma[idx] if vertical is None else np.arctan(grade_arr)
     cp, sp, cg, sg = np.cos(psi), np.sin(psi), np.cos(g), np.sin(g)
     tangent = np.column_stack([cp * cg, sp * cg, sg])
     lat0 = np.column_stack([-sp, cp, np.zeros_like(sp)])
@@ -354,7 +443,6 @@ def _sample_alignment(segments: Sequence[Segment], ds: float, roll_ends: np.ndar
     cr, sr = np.cos(roll)[:, None], np.sin(roll)[:, None]
     lateral = cr * lat0 + sr * nor0
     normal = cr * nor0 - sr * lat0
-    grade_arr = grades[idx]
 
     arrays = [s, position, tangent, lateral, normal, kappa, roll, grade_arr, psi, seg_start]
     for arr in arrays:

@@ -5,9 +5,13 @@ A route is built only from the alignment primitives of ``track.alignment``: stra
 (curvature linear in arc length, the cant ramped linearly with it) and arcs of constant curvature
 and cant. Stations are straights with a stop point (the head car's centre when the train stands).
 
-No gradients: ``alignment.Segment`` holds one constant grade per segment and has no vertical curve,
-so a change of grade would be a kink in the beam's profile (a step in the cars' vertical velocity
-of v * dgrade). Routes are level until the alignment grows vertical curves.
+Gradients (optional: a route without ``vertical`` is level): a ``alignment.VerticalProfile`` laid
+over the plan, as a line is designed: grades joined by vertical curves of the line's radius,
+independent of where the straights and curves are. Stations stand on the level. The reference
+route's grade changes are the line file's (``gradients.reference``); a generated route draws its
+own from its seed (``generate_vertical_profile``), on a random stream of its own, so that the plan
+of a seed is the same with or without them. The speed profile does not depend on the grades: the
+train's speed controller is told the gravity force along the beam (``physics.speed_reference``).
 
 Speeds (``SpeedProfile``), for the head car's position s:
 
@@ -27,6 +31,7 @@ Speeds (``SpeedProfile``), for the head car's position s:
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -39,9 +44,12 @@ from ..config.loader import read_config
 from ..config.validation import ConfigError, invalid, number
 from .alignment import (
     MAX_CANT_RAD,
+    MAX_GRADE,
     MIN_RADIUS_M,
+    GradeChange,
     SampledAlignment,
     Segment,
+    VerticalProfile,
     _signed_roll,
     arc,
     clothoid,
@@ -174,8 +182,17 @@ class Route:
     curves: tuple[RouteCurve, ...]
     stations: tuple[Station, ...]
     rules: LineRules
+    #: The grades (None: level throughout).
+    vertical: VerticalProfile | None = None
 
     def __post_init__(self) -> None:
+        if self.vertical is not None:
+            if not isinstance(self.vertical, VerticalProfile):
+                raise invalid("vertical", self.vertical, "a VerticalProfile or None (level)")
+            length = sum(seg.length_m for seg in self.segments)
+            for i, change in enumerate(self.vertical.changes):
+                if change.at_m > length:
+                    raise invalid(f"vertical.changes[{i}].at_m", change.at_m, f"on the route (at most {length:g} m)")
         if len(self.stations) < 2:
             raise invalid("stations", [s.name for s in self.stations], "at least two stations (a run between them)")
         stops = [s.stop_m for s in self.stations]
@@ -244,9 +261,20 @@ class Route:
             roll.append(r0[i] + (r1[i] - r0[i]) * f)
         return curvature, roll
 
+    def grade(self, s_m: Any) -> Any:
+        """The grade (rise per run) at arc length s: the vertical profile's, 0 on a level route."""
+        if self.vertical is None:
+            return 0.0 if np.ndim(s_m) == 0 else np.zeros(np.shape(s_m))
+        return self.vertical.grade(s_m)
+
+    def with_vertical(self, vertical: VerticalProfile | None, name: str | None = None) -> Route:
+        """This plan with other grades (``name`` defaults to this route's)."""
+        return Route(self.name if name is None else name, self.segments, self.curves, self.stations, self.rules,
+                     vertical)
+
     def sample(self, ds_m: float = 0.25) -> SampledAlignment:
         """The alignment as the physics kernel reads it."""
-        return sample_alignment(list(self.segments), ds_m=ds_m)
+        return sample_alignment(list(self.segments), ds_m=ds_m, vertical=self.vertical)
 
     def speed_profile(self, train_length_m: float, ds_m: float = PROFILE_DS_M) -> SpeedProfile:
         """The speed profile of the head car (see the module docstring) for a train this long [m]."""
@@ -464,18 +492,89 @@ def generate_route(seed: int, rules: LineRules, spec: GeneratorSpec, name: str =
     return b.route(f"{name}-{int(seed)}")
 
 
+@dataclass(frozen=True)
+class GradientSpec:
+    """A line's vertical alignment (its file's ``gradients:``): the vertical curve radius, the
+    reference route's grade changes and what a generated route draws its grades from."""
+
+    vertical_curve_radius_m: float
+    reference: tuple[GradeChange, ...]
+    grade: tuple[float, float]
+    sections_per_run: tuple[int, int]
+
+    def __post_init__(self) -> None:
+        VerticalProfile(0.0, self.reference, self.vertical_curve_radius_m)  # checks the radius and the changes
+        if len(self.grade) != 2 or not -MAX_GRADE <= self.grade[0] <= self.grade[1] <= MAX_GRADE:
+            raise invalid("grade", self.grade, f"a [low, high] pair with -{MAX_GRADE} <= low <= high <= {MAX_GRADE}")
+        low, high = self.sections_per_run
+        if isinstance(low, bool) or isinstance(high, bool) or not 1 <= int(low) <= int(high) or low != int(low) \
+                or high != int(high):
+            raise invalid("sections_per_run", self.sections_per_run, "a [low, high] pair of integers, 1 <= low <= high")
+
+
+def station_straights_m(route: Route) -> list[tuple[float, float]]:
+    """(start, end) of each station's straight [m]: where the stop stands, by the line's rules."""
+    r = route.rules
+    out = []
+    for st in route.stations:
+        start = st.stop_m - r.station_straight_m / 2 - r.stop_offset_m
+        out.append((start, start + r.station_straight_m))
+    return out
+
+
+def generate_vertical_profile(seed: int, route: Route, spec: GradientSpec) -> VerticalProfile:
+    """Grades for ``route`` drawn from ``seed``: each run between station straights gets
+    ``sections_per_run`` grades (uniform in ``spec.grade``), joined to each other and to the level
+    stations by vertical curves whose points are evenly spaced along the run; where a curve would
+    not fit its share of the run, the run's grades are scaled down until it does."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise invalid("seed", seed, "an integer >= 0")
+    rng = np.random.default_rng([0x67726164, int(seed)])  # "grad": a stream apart from the plan's
+    radius = spec.vertical_curve_radius_m
+    changes: list[GradeChange] = []
+    straights = station_straights_m(route)
+    for (_, run_start), (run_end, _) in zip(straights, straights[1:], strict=False):
+        m = int(rng.integers(spec.sections_per_run[0], spec.sections_per_run[1] + 1))
+        grades = rng.uniform(spec.grade[0], spec.grade[1], m)
+        spacing = (run_end - run_start) / (m + 1)
+        steps = np.abs(np.diff(np.concatenate([[0.0], grades, [0.0]])))
+        # each curve within its point's share of the run: R |dg| <= spacing (less a metre for rounding)
+        grades *= min(1.0, (spacing - 1.0) / (radius * float(steps.max()))) if steps.max() > 0 else 1.0
+        for j, g in enumerate([*grades.tolist(), 0.0]):
+            changes.append(GradeChange(run_start + spacing * (j + 0.5), float(g)))
+    return VerticalProfile(0.0, tuple(changes), radius)
+
+
 @dataclass(frozen=True, eq=False)
 class Line:
-    """A line file: its rules, its reference route and the generator's ranges."""
+    """A line file: its rules, its reference route, the generator's ranges and (optional) its gradients."""
 
     name: str
     rules: LineRules
     reference: Route
     generator: GeneratorSpec
+    gradients: GradientSpec | None = None
 
-    def generate(self, seed: int) -> Route:
-        """A training route drawn from ``seed`` with this line's rules."""
-        return generate_route(seed, self.rules, self.generator, name=f"{self.name}-generated")
+    def generate(self, seed: int, gradients: bool = False) -> Route:
+        """A training route drawn from ``seed`` with this line's rules; ``gradients``: with grades
+        drawn from the seed too (the same plan)."""
+        route = generate_route(seed, self.rules, self.generator, name=f"{self.name}-generated")
+        if not gradients:
+            return route
+        spec = self._gradient_spec()
+        return route.with_vertical(generate_vertical_profile(int(seed), route, spec), f"{route.name}-graded")
+
+    @functools.cached_property
+    def graded_reference(self) -> Route:
+        """The reference route with the line file's grades (``gradients.reference``)."""
+        spec = self._gradient_spec()
+        return self.reference.with_vertical(VerticalProfile(0.0, spec.reference, spec.vertical_curve_radius_m),
+                                            f"{self.reference.name}-graded")
+
+    def _gradient_spec(self) -> GradientSpec:
+        if self.gradients is None:
+            raise ValueError(f"gradients = True: line {self.name!r} has no gradients section in its file")
+        return self.gradients
 
 
 def load_line(name_or_path: str | os.PathLike[str] = DEFAULT_LINE) -> Line:
@@ -483,8 +582,9 @@ def load_line(name_or_path: str | os.PathLike[str] = DEFAULT_LINE) -> Line:
     data = read_config("line", name_or_path, "line")
     where = f"line {os.fspath(name_or_path)!r}"
     expected = {"rules", "reference", "generator"}
-    if set(data) != expected:
-        raise ConfigError(f"{where}: top-level keys {sorted(data)}: must be exactly {sorted(expected)}")
+    if not expected <= set(data) <= expected | {"gradients"}:
+        raise ConfigError(f"{where}: top-level keys {sorted(data)}: must be {sorted(expected)} and optionally "
+                          "gradients")
     rules = _rules(data["rules"], where)
     ref = data["reference"]
     if not isinstance(ref, Mapping) or set(ref) != {"name", "elements"}:
@@ -508,4 +608,28 @@ def load_line(name_or_path: str | os.PathLike[str] = DEFAULT_LINE) -> Line:
         )
     except (TypeError, ValueError, IndexError) as exc:
         raise ConfigError(f"{where}.generator: {exc}") from None
-    return Line(os.path.splitext(os.path.basename(os.fspath(name_or_path)))[0], rules, reference, spec)
+    gradients = _gradients(data["gradients"], f"{where}.gradients", reference) if "gradients" in data else None
+    return Line(os.path.splitext(os.path.basename(os.fspath(name_or_path)))[0], rules, reference, spec, gradients)
+
+
+def _gradients(data: Any, where: str, reference: Route) -> GradientSpec:
+    """A line file's ``gradients:`` section, its reference changes checked on the reference route."""
+    fields = {"vertical_curve_radius_m", "reference", "generator"}
+    if not isinstance(data, Mapping) or set(data) != fields:
+        raise ConfigError(f"{where}: must be a mapping with exactly {sorted(fields)}")
+    gen = data["generator"]
+    if not isinstance(gen, Mapping) or set(gen) != {"grade", "sections_per_run"}:
+        raise ConfigError(f"{where}.generator: must be a mapping with exactly ['grade', 'sections_per_run']")
+    try:
+        changes = []
+        for i, item in enumerate(data["reference"]):
+            if not isinstance(item, Mapping) or set(item) != {"at_m", "grade"}:
+                raise ValueError(f"reference[{i}] = {item!r}: must be a mapping with at_m and grade")
+            changes.append(GradeChange(float(item["at_m"]), float(item["grade"])))
+        spec = GradientSpec(float(data["vertical_curve_radius_m"]), tuple(changes),
+                            (float(gen["grade"][0]), float(gen["grade"][1])),
+                            (gen["sections_per_run"][0], gen["sections_per_run"][1]))
+        reference.with_vertical(VerticalProfile(0.0, spec.reference, spec.vertical_curve_radius_m))
+    except (TypeError, ValueError, IndexError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    return spec

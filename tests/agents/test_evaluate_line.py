@@ -84,6 +84,11 @@ def test_training_conditions_of_a_line_id():
         "track": "chongqing_line3 generated", "n_cars": 4, "ctrl_dt": 0.01}
     assert conditions_of_kwargs(LINE, {"route": "reference", "track_classes": ["B"], "load_cases": ["AW3"]})[
         "track"] == "chongqing_line3 reference"
+    # the graded line is another track: a policy trained on level routes is warned on it
+    graded = conditions_of_kwargs(LINE, {"route": "reference", "gradients": True})
+    assert graded["track"] == "chongqing_line3 reference graded"
+    assert condition_differences({"track": ["chongqing_line3 reference"]}, graded) == {
+        "track": "chongqing_line3 reference graded"}
     # the line's per-car id: the line's conditions (its kwargs differ only in each car's preview)
     assert conditions_of_kwargs("MonorailLinePerCar-v1", {}) == conditions_of_kwargs(LINE, {})
 

@@ -202,3 +202,61 @@ def test_each_car_reads_its_own_route_preview() -> None:
         gym.make(ID, route_preview_at="tail")
     env.close()
     head.close()
+
+
+def _climb_speed_error(**kwargs) -> float:
+    """Largest |v - plan| (m/s) over 12 s from 2 950 m on the graded reference (climbing 5.5 % out
+    of station C), AW3, smooth beam."""
+    env = gym.make(ID, comfort_baseline="none", route="reference", window_start_m=2950.0, load_cases=["AW3"],
+                   track_classes=[None], episode_duration=12.0, gradients=True, **kwargs)
+    env.reset(seed=0)
+    worst = 0.0
+    while True:
+        _, _, terminated, truncated, info = env.step(_zero(env))
+        worst = max(worst, abs(info["speed_mps"] - info["planned_speed_mps"]))
+        if terminated or truncated:
+            break
+    assert env.unwrapped.route.grade(info["head_position_m"]) == pytest.approx(0.055)
+    env.close()
+    return worst
+
+
+def test_on_the_graded_line_the_follower_feeds_the_grade_forward(monkeypatch) -> None:
+    """With ``gradients`` the train climbs the line file's grades; the speed controller, told the
+    gravity force along the beam, stays within 0.06 m/s of the plan on a 5.5 % climb at crush load,
+    where without it the integrator's lag leaves it more than twice as far off."""
+    import monorail_env.envs.line as line_module
+
+    fed = _climb_speed_error()
+    monkeypatch.setattr(line_module, "gravity_along_mps2", lambda route, layout: None)
+    unfed = _climb_speed_error()
+    assert fed < 0.06 < 0.12 < unfed, (fed, unfed)
+
+
+def test_gradients_are_an_option_that_pickles_and_refuses_bad_values(tmp_path) -> None:
+    import pickle
+
+    import yaml
+
+    from monorail_env.config.loader import read_config
+
+    level = gym.make(ID, comfort_baseline="none", episode_duration=0.2)
+    level.reset(seed=3)
+    assert level.unwrapped.route.vertical is None and not level.unwrapped.gradients
+    graded = gym.make(ID, comfort_baseline="none", episode_duration=0.2, gradients=True)
+    _, info = graded.reset(seed=3)
+    u = graded.unwrapped
+    assert u.gradients and u.route.vertical is not None and u.route.name.endswith("-graded")
+    assert u.route.segments == level.unwrapped.route.segments  # the same plan for the same seed
+    copy = pickle.loads(pickle.dumps(u))
+    assert copy.gradients
+    np.testing.assert_array_equal(copy.reset(seed=3)[0], u.reset(seed=3)[0])
+    for env in (level, graded):
+        env.close()
+    with pytest.raises(ValueError, match="gradients = 'yes'"):
+        gym.make(ID, gradients="yes")
+    text = read_config("line", "chongqing_line3", "line")
+    path = tmp_path / "flat_line.yaml"
+    path.write_text(yaml.safe_dump({k: v for k, v in text.items() if k != "gradients"}))
+    with pytest.raises(ValueError, match="no gradients section"):
+        gym.make(ID, line=str(path), gradients=True)

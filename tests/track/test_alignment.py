@@ -200,3 +200,97 @@ def test_roll_sign_on_reverse_curve_and_canted_straight() -> None:
     a = sample_alignment(segs, ds_m=0.25)
     expected = np.interp(a.s_m, [0.0, 20.0, 60.0, 100.0, 120.0], [0.0, -0.02, -0.1, 0.0, 0.0])
     np.testing.assert_allclose(a.roll_rad, expected, atol=1e-12)
+
+
+# ------------------------------------------------------------------------------ vertical profiles
+def _elevation_closed_form(s: np.ndarray, start_grade: float, changes: list[tuple[float, float]],
+                           radius: float) -> np.ndarray:
+    """z(s) = integral of sin(atan g) ds with g piecewise linear: g / sqrt(1 + g^2) u on a constant
+    piece, (sqrt(1 + g1^2) - sqrt(1 + g0^2)) / k on a piece where g = g0 + k u (written here from
+    the profile's definition, not from the code)."""
+    knots = [(0.0, start_grade)]
+    g_prev = start_grade
+    for at, g in changes:
+        half = 0.5 * radius * abs(g - g_prev)
+        knots += [(at - half, g_prev), (at + half, g)]
+        g_prev = g
+    knots.append((math.inf, g_prev))
+
+    def z_of(x: float) -> float:
+        z = 0.0
+        for (a, ga), (b, gb) in zip(knots, knots[1:], strict=False):
+            end = min(x, b)
+            if end <= a:
+                break
+            u = end - a
+            if ga == gb or b == math.inf:
+                z += ga / math.sqrt(1 + ga * ga) * u
+            else:
+                k = (gb - ga) / (b - a)
+                g_end = ga + k * u
+                z += (math.sqrt(1 + g_end**2) - math.sqrt(1 + ga**2)) / k
+        return z
+
+    return np.array([z_of(float(x)) for x in s])
+
+
+def test_a_vertical_profile_integrates_to_the_closed_form_elevation() -> None:
+    """Over a plan curve and its transitions, the heights follow z(s) within 1e-6 m over 1.2 km and
+    the horizontal distance sqrt(1 - sin^2) of each step; the frames stay orthonormal, the tangent
+    is dp/ds (central differences) and its elevation is atan of the profile's grade."""
+    from monorail_env.track import GradeChange, VerticalProfile
+
+    changes = [(200.0, 0.05), (700.0, -0.03), (1000.0, 0.0)]
+    vp = VerticalProfile(0.0, tuple(GradeChange(a, g) for a, g in changes), 2500.0)
+    segs = curve_route(150.0, 60.0, 300.0, 250.0, 0.0, 0.05) + [straight(1200.0 - 520.0)]
+    a = sample_alignment(segs, ds_m=0.25, vertical=vp)
+    z = _elevation_closed_form(a.s_m, 0.0, changes, 2500.0)
+    assert np.abs(a.position_m[:, 2] - z).max() < POS_TOL_M
+    np.testing.assert_allclose(a.grade, vp.grade(a.s_m), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.arctan2(a.tangent[:, 2], np.hypot(a.tangent[:, 0], a.tangent[:, 1])),
+                               np.arctan(a.grade), atol=1e-12)
+    for frame in (a.tangent, a.lateral, a.normal):
+        np.testing.assert_allclose(np.linalg.norm(frame, axis=1), 1.0, atol=UNIT_TOL)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", a.tangent, a.normal), 0.0, atol=UNIT_TOL)
+    fd = (a.position_m[2:] - a.position_m[:-2]) / (2 * a.ds_m)
+    # central differences across a knot (where dg/ds jumps by 1/R) are off by ds / (4 R) = 2.5e-5
+    np.testing.assert_allclose(fd, a.tangent[1:-1], atol=5e-5)
+    # the vertical curvature, from the tangent's elevation: (1/R) / (1 + g^2) inside a vertical curve
+    gamma = np.arctan(a.grade)
+    inside = (a.s_m > 200.0 - 0.5 * 2500 * 0.05 + 1) & (a.s_m < 200.0 + 0.5 * 2500 * 0.05 - 1)
+    rate = np.gradient(gamma, a.ds_m)[inside]
+    np.testing.assert_allclose(rate, (1 / 2500.0) / (1 + a.grade[inside] ** 2), rtol=1e-6)
+
+
+def test_a_level_profile_samples_the_level_alignment_bit_for_bit() -> None:
+    from monorail_env.track import VerticalProfile
+
+    segs = curve_route(40.0, 30.0, 150.0, 60.0, 40.0, 0.06)
+    flat = sample_alignment(segs, ds_m=0.25)
+    again = sample_alignment(segs, ds_m=0.25, vertical=None)
+    np.testing.assert_array_equal(flat.frames(), again.frames())
+    levelled = sample_alignment(segs, ds_m=0.25, vertical=VerticalProfile(0.0, (), 3000.0))
+    np.testing.assert_allclose(levelled.frames(), flat.frames(), atol=1e-9)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"start_grade": 0.2}, "start_grade"),
+    ({"vertical_curve_radius_m": 100.0}, "vertical_curve_radius_m"),
+    ({"changes": ((100.0, 0.05), (120.0, 0.0))}, r"changes\[1\]\.at_m"),
+    ({"changes": ((10.0, 0.05),)}, r"changes\[0\]\.at_m"),
+    ({"changes": ((300.0, 0.5),)}, r"changes\[0\]\.grade"),
+])
+def test_a_bad_vertical_profile_is_refused_by_name(kwargs, match) -> None:
+    from monorail_env.track import GradeChange, VerticalProfile
+
+    args = {"start_grade": 0.0, "changes": (), "vertical_curve_radius_m": 3000.0, **kwargs}
+    args["changes"] = tuple(GradeChange(a, g) for a, g in args["changes"])
+    with pytest.raises(ValueError, match=match):
+        VerticalProfile(**args)
+
+
+def test_a_vertical_profile_and_a_segment_grade_are_not_mixed() -> None:
+    from monorail_env.track import VerticalProfile
+
+    with pytest.raises(ValueError, match=r"segments\[0\]\.grade"):
+        sample_alignment([straight(100.0, grade=0.01)], vertical=VerticalProfile(0.0, (), 3000.0))

@@ -156,3 +156,73 @@ def test_bad_line_files_are_refused(tmp_path) -> None:
     path.write_text(yaml.safe_dump(bad))
     with pytest.raises(ConfigError, match=r"elements\[1\]"):
         load_line(path)
+
+
+# ------------------------------------------------------------------------------------ gradients
+def _level_at_stations(route) -> None:
+    from monorail_env.track.route import station_straights_m
+
+    for start, end in station_straights_m(route):
+        s = np.linspace(start, end, 61)
+        np.testing.assert_array_equal(route.grade(s), 0.0)
+
+
+def test_the_graded_reference_keeps_the_plan_and_stands_its_stations_on_the_level(line) -> None:
+    ref, graded = line.reference, line.graded_reference
+    assert graded.segments == ref.segments and graded.curves == ref.curves and graded.stations == ref.stations
+    assert ref.vertical is None and graded.name == "chongqing_line3_reference-graded"
+    _level_at_stations(graded)
+    s = np.linspace(0.0, ref.length_m, 8001)
+    assert float(np.abs(graded.grade(s)).max()) == pytest.approx(0.06)  # the 6 % maximum, reached
+    # the plan's xy is the level route's shortened by cos(gamma); the heights are the grades' integral
+    a, b = ref.sample(0.25), graded.sample(0.25)
+    np.testing.assert_array_equal(a.heading_rad, b.heading_rad)
+    steps = np.diff(b.position_m, axis=0)
+    dz = steps[:, 2]
+    mid = 0.5 * (b.s_m[1:] + b.s_m[:-1])
+    np.testing.assert_allclose(dz / 0.25, np.sin(np.arctan(graded.grade(mid))), atol=2e-6)
+    assert ref.speed_profile(TRAIN_M).v_mps.tolist() == graded.speed_profile(TRAIN_M).v_mps.tolist()
+
+
+def test_generated_grades_come_from_the_seed_apart_from_the_plan(line) -> None:
+    from monorail_env.track.alignment import MAX_GRADE
+
+    spec = line.gradients
+    for seed in (0, 11, 12, 99):
+        level, graded, again = line.generate(seed), line.generate(seed, gradients=True), \
+            line.generate(seed, gradients=True)
+        assert graded.segments == level.segments and graded.stations == level.stations
+        assert graded.vertical.changes == again.vertical.changes
+        assert graded.vertical.vertical_curve_radius_m == spec.vertical_curve_radius_m
+        _level_at_stations(graded)
+        g = graded.grade(np.linspace(0.0, graded.length_m, 4001))
+        assert float(np.abs(g).max()) <= min(MAX_GRADE, max(abs(x) for x in spec.grade)) + 1e-12
+        assert float(np.abs(g).max()) > 0.0
+        runs = len(graded.stations) - 1
+        sections = len(graded.vertical.changes) - runs  # each run: its grades plus the return to level
+        assert spec.sections_per_run[0] * runs <= sections <= spec.sections_per_run[1] * runs
+    assert line.generate(11, gradients=True).vertical.changes != line.generate(12, gradients=True).vertical.changes
+
+
+def test_bad_gradient_sections_are_refused_by_name(tmp_path) -> None:
+    text = read_config("line", "chongqing_line3", "line")
+    path = tmp_path / "bad.yaml"
+    cases = [
+        ({**text["gradients"], "vertical_curve_radius_m": 10.0}, "vertical_curve_radius_m"),
+        ({**text["gradients"], "reference": [{"at_m": 300.0, "grade": 0.3}]}, r"changes\[0\]\.grade"),
+        ({**text["gradients"], "reference": [{"at_m": 9000.0, "grade": 0.01}]}, r"vertical\.changes\[0\]\.at_m"),
+        ({**text["gradients"], "generator": {"grade": [0.05, -0.05], "sections_per_run": [1, 2]}}, "grade"),
+        ({**text["gradients"], "generator": {"grade": [-0.05, 0.05], "sections_per_run": [0, 2]}},
+         "sections_per_run"),
+        ({**text["gradients"], "extra": 1}, "exactly"),
+    ]
+    for section, match in cases:
+        path.write_text(yaml.safe_dump({**text, "gradients": section}))
+        with pytest.raises(ConfigError, match=match):
+            load_line(path)
+    no_grades = {k: v for k, v in text.items() if k != "gradients"}
+    path.write_text(yaml.safe_dump(no_grades))
+    plain = load_line(path)
+    assert plain.gradients is None
+    with pytest.raises(ValueError, match="no gradients section"):
+        plain.generate(3, gradients=True)
