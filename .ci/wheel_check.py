@@ -2,8 +2,9 @@
 
 Run from an empty directory by .ci/run with the wheel venv's python:
     python wheel_check.py
-Fails (non-zero exit) if any registered id cannot be made, reset and stepped, or if the package was
-imported from a source checkout instead of site-packages.
+Fails (non-zero exit) if any registered id cannot be made, reset and stepped (the vector-only per-car
+ids through ``gym.make_vec``), or if the package was imported from a source checkout instead of
+site-packages.
 """
 
 import sys
@@ -13,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 import monorail_env
-from monorail_env.envs import ENV_IDS
+from monorail_env.envs import ENV_IDS, PER_CAR_ENV_SPECS, PER_CAR_LINE_ENV_SPECS
 
 location = Path(monorail_env.__file__).resolve()
 if "site-packages" not in location.parts:
@@ -27,6 +28,14 @@ for env_id in ENV_IDS:
         sys.exit(f"{env_id}: non-finite step")
     env.close()
     print(f"{env_id}: one step, reward {reward:.4f}")
+for env_id in (*PER_CAR_ENV_SPECS, *PER_CAR_LINE_ENV_SPECS):  # vector-only: the cars of one train
+    venv = gym.make_vec(f"monorail_env:{env_id}", num_envs=4)
+    obs, _ = venv.reset(seed=0)
+    obs, reward, terminated, truncated, _ = venv.step(venv.action_space.sample())
+    if not (np.isfinite(obs).all() and np.isfinite(reward).all()):
+        sys.exit(f"{env_id}: non-finite step")
+    venv.close()
+    print(f"{env_id}: one step of {venv.num_envs} cars, rewards {np.round(reward, 4).tolist()}")
 from monorail_env.agents.classical import load_gains  # noqa: E402
 from monorail_env.agents.train import load_hyperparams  # noqa: E402
 

@@ -208,6 +208,57 @@ class CurveProximity:
         return self._weight
 
 
+class QuasiStaticVertical:
+    """Per car and floor point, what the route map and the bus speed say the vertical floor
+    accelerometer reads on a graded beam that is not the body's motion: a vertical curve's
+    centripetal acceleration ``v^2 dgamma/ds`` (+ in a sag, gamma = atan(grade)) and the weight's
+    component that the pitched body no longer reads as g, ``g (cos gamma - 1)`` (-0.018 m/s^2 at
+    6 %); and its leaky integral with the env's velocity estimate's time constant, which the law
+    subtracts from that estimate. Why: the leaky estimate turns a 3 000 m crest at 80 km/h (0.16 m/s^2
+    for 10 s) into a 0.3 m/s "velocity" that the skyhook then fights (docs/robustness.md, the graded
+    line). ``for_env`` gives None on a level beam, where it would subtract zeros."""
+
+    def __init__(self, env: Any) -> None:
+        from ..physics.kernel import CO_S, CO_V
+        from ..physics.simulator import VELOCITY_ESTIMATE_TAU_S
+        from ..vehicle.layout import GRAVITY_MPS2
+
+        u = env.unwrapped
+        self._sim, self._dt, self._cols = u.simulator, float(u.dt), (CO_S, CO_V)
+        a = self._sim.alignment
+        gamma = np.arctan(a.grade)
+        self._s, self._gamma, self._rate = a.s_m, gamma, np.gradient(gamma, a.ds_m)
+        self._x = self._sim.floor_point_offsets_m()[:, :, 0]  # (n_cars, 3), forward of each car's centre
+        self._tau, self._g = VELOCITY_ESTIMATE_TAU_S, GRAVITY_MPS2
+        self.reset()
+
+    @classmethod
+    def for_env(cls, env: Any) -> QuasiStaticVertical | None:
+        """The compensation for the env's present beam; None where it is level."""
+        return cls(env) if np.any(env.unwrapped.simulator.alignment.grade != 0.0) else None
+
+    def reset(self) -> None:
+        """Start anew: the first step starts the integral at its steady state for that reading (the
+        env's estimate has run through the settle before the episode's first step)."""
+        self._velocity: np.ndarray | None = None
+
+    def acceleration_mps2(self) -> np.ndarray:
+        """The quasi-static vertical reading at each floor point now (n_cars, 3; m/s^2)."""
+        car_out = self._sim.outputs["car_out"]
+        s = car_out[:, self._cols[0]][:, None] + self._x
+        v = car_out[:, self._cols[1]][:, None]
+        return v * v * np.interp(s, self._s, self._rate) + self._g * (np.cos(np.interp(s, self._s, self._gamma)) - 1)
+
+    def step(self) -> np.ndarray:
+        """Advance one control step: the leaky integral of ``acceleration_mps2`` (n_cars, 3; m/s)."""
+        a = self.acceleration_mps2()
+        if self._velocity is None:
+            self._velocity = self._tau * a
+        else:
+            self._velocity = self._velocity + self._dt * a - self._dt / self._tau * self._velocity
+        return self._velocity
+
+
 class VelocityHighPass:
     """A Butterworth high-pass per channel, run sample by sample at the control rate (its state kept
     between calls; ``reset`` at each episode start). A corner of 0 passes the signal unchanged."""
@@ -269,6 +320,7 @@ class ClassicalPolicy:
                 raise ValueError(f"gains of {self.law}: {group} needs {list(keys)}; missing {missing}")
         self._parse_dampers()
         self._make_filters()
+        self._quasi_static = QuasiStaticVertical.for_env(env) if self.velocities == "estimated" else None
         self.reset()
 
     def _make_filters(self) -> None:
@@ -366,9 +418,9 @@ class ClassicalPolicy:
         """Forget the roll-rate integral and the curve weight (call at the start of every episode)."""
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)
         self._curve_weight = np.zeros_like(self._roll_rate)
-        curve = getattr(self, "_curve", None)
-        if curve is not None:
-            curve.reset()
+        for part in (getattr(self, "_curve", None), getattr(self, "_quasi_static", None)):
+            if part is not None:
+                part.reset()
         for bank in (getattr(self, "_filters", {}), getattr(self, "_curve_filters", {})):
             for filters in bank.values():
                 for f in filters.values():
@@ -385,6 +437,8 @@ class ClassicalPolicy:
         acc = obs[s["floor_acceleration"]].reshape(n_cars, FLOOR_POINTS, 2)  # vertical, lateral
         ang = obs[s["angular_acceleration"]].reshape(n_cars, 3)
         vel = obs[s["floor_velocity_estimate"]].reshape(n_cars, FLOOR_POINTS, 2).astype(float)
+        if self._quasi_static is not None:  # a graded beam: its predicted reading out of the vertical estimate
+            vel[:, :, 0] -= self._quasi_static.step()
         v_rel = np.asarray(obs[s["damper_velocity"]], dtype=float)
         dt = env.dt
         self._roll_rate += dt * ang[:, 0] - dt / ROLL_RATE_TAU_S * self._roll_rate
