@@ -73,6 +73,12 @@ CURVE_GAINS = ("curve_highpass_hz", "curve_highpass_order", "curve_lead_m", "cur
 #: 80 km/h over-damps the body against the MR damper's off-state floor; halving the gains at
 #: 20 km/h rode better than passive where the tuned gains rode worse (docs/control_operating_range.md).
 SPEED_SCHEDULE_GAIN = "full_gain_speed_kmh"
+#: Optional gains key (each group): the gains a speed schedule scales are also scaled by
+#: ``(m / m_AW0) ** exponent``, m the train's mean car-body mass with its passengers (what the
+#: vehicle bus's load weighing gives), m_AW0 the same empty; 0 or absent: none. Why: a skyhook's
+#: damping ratio c / (2 sqrt(k m)) falls as the load rises; with air springs levelled by pressure
+#: (k about proportional to m) an exponent of 1 holds it, with a fixed k one of 0.5.
+LOAD_SCHEDULE_EXPONENT = "load_mass_exponent"
 #: Gains keys a speed schedule leaves alone (the floor and the passive part are not skyhook gains).
 UNSCHEDULED_GAINS = ("c_min", "c_passive")
 #: Optional gains key (vertical group): relative roll damping near curves (N s/m; 0 or absent: none).
@@ -100,8 +106,8 @@ CURVE_ROLL_GAIN = "curve_relative_roll_Nspm"
 CURVE_ROLL_SKYHOOK_SCALE = "curve_roll_skyhook_scale"
 #: Every optional key above: how the law estimates, schedules and handles curves, which ``monorail
 #: tune`` leaves as they are.
-SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN, CURVE_ROLL_GAIN,
-                             CURVE_ROLL_SKYHOOK_SCALE)
+SCHEDULE_AND_FILTER_GAINS = (*VELOCITY_FILTER_GAINS, *CURVE_GAINS, SPEED_SCHEDULE_GAIN, LOAD_SCHEDULE_EXPONENT,
+                             CURVE_ROLL_GAIN, CURVE_ROLL_SKYHOOK_SCALE)
 #: Time constant of the blend between unfiltered and curve-filtered velocities (s).
 CURVE_BLEND_TAU_S = 0.5
 #: Curvature (1/m) and cant (rad) below which the route map counts the beam as straight.
@@ -169,6 +175,13 @@ def train_speed_kmh(env: Any) -> float:
     from ..physics.kernel import CO_V
 
     return 3.6 * float(np.mean(np.abs(env.unwrapped.simulator.outputs["car_out"][:, CO_V])))
+
+
+def load_mass_ratio(layout: Any) -> float:
+    """The train's mean car-body mass with its passengers over the same empty (1 at AW0)."""
+    m_pass = layout.vehicle.car_body.passenger_mass_kg
+    loaded = sum(car.body_mass_kg for car in layout.cars)
+    return float(loaded / (loaded - m_pass * sum(car.passengers for car in layout.cars)))
 
 
 class CurveProximity:
@@ -321,6 +334,12 @@ class ClassicalPolicy:
         self._parse_dampers()
         self._make_filters()
         self._quasi_static = QuasiStaticVertical.for_env(env) if self.velocities == "estimated" else None
+        self._load_ratio = load_mass_ratio(env.simulator.layout)
+        for group, g in self.gains.items():
+            exponent = g.get(LOAD_SCHEDULE_EXPONENT, 0.0)
+            if not (math.isfinite(exponent) and 0.0 <= exponent <= 2.0):
+                raise ValueError(f"{self.law}.{group}.{LOAD_SCHEDULE_EXPONENT} = {exponent!r}: must be in [0, 2] "
+                                 "(0: no load schedule)")
         self.reset()
 
     def _make_filters(self) -> None:
@@ -529,12 +548,17 @@ class ClassicalPolicy:
         speed_kmh = None
         for group, g in self._gains.items():
             full = g.get(SPEED_SCHEDULE_GAIN, 0.0)
-            if full <= 0.0:
+            exponent = g.get(LOAD_SCHEDULE_EXPONENT, 0.0)
+            if full <= 0.0 and exponent == 0.0:
                 out[group] = g
                 continue
-            if speed_kmh is None:
-                speed_kmh = train_speed_kmh(self.env)
-            scale = min(1.0, speed_kmh / full)
+            scale = 1.0
+            if full > 0.0:
+                if speed_kmh is None:
+                    speed_kmh = train_speed_kmh(self.env)
+                scale = min(1.0, speed_kmh / full)
+            if exponent != 0.0:
+                scale *= self._load_ratio**exponent
             out[group] = {k: v * scale if (k.startswith("c_") and k not in UNSCHEDULED_GAINS) or k == "gain" else v
                           for k, v in g.items()}
         return out

@@ -1,5 +1,6 @@
 """The law's compensation of a graded beam's quasi-static vertical reading
-(``agents.classical.QuasiStaticVertical``) against the closed forms it stands for."""
+(``agents.classical.QuasiStaticVertical``) against the closed forms it stands for, and the law's
+optional load schedule (``load_mass_exponent``)."""
 
 from __future__ import annotations
 
@@ -69,8 +70,8 @@ def test_through_a_crest_the_compensation_removes_most_of_the_false_velocity() -
 
 
 def test_a_level_beam_gets_no_compensation_and_the_graded_one_changes_the_law_there_alone() -> None:
-    """Level routes: no compensation (the law runs the code it ran before). A graded window: the law's actions differ from the
-    uncompensated law's on the same observation."""
+    """Level routes: no compensation (the law runs the code it ran before). A graded window: the
+    law's actions differ from the uncompensated law's on the same observation."""
     env = _line_env(3330.0, gradients=False, episode_duration=0.5)
     assert QuasiStaticVertical.for_env(env) is None
     assert ClassicalPolicy(env, "modal_skyhook")._quasi_static is None
@@ -85,3 +86,31 @@ def test_a_level_beam_gets_no_compensation_and_the_graded_one_changes_the_law_th
     uncompensated._quasi_static = None
     assert not np.array_equal(law.predict(obs)[0], uncompensated.predict(obs)[0])
     graded.close()
+
+
+def test_the_load_schedule_scales_the_skyhook_gains_by_the_mass_ratio() -> None:
+    """``load_mass_exponent`` p: every gain a speed schedule scales is multiplied by (m / m_AW0)^p, the
+    ratio of the train's car-body masses at its load and empty (from the layout built at AW0, an
+    independent path), and the floor ``c_min`` is left alone; a bad exponent is named."""
+    from monorail_env.agents.classical import LOAD_SCHEDULE_EXPONENT, load_gains
+    from monorail_env.vehicle.layout import build_layout
+
+    env = gym.make("monorail_env:MonorailTrain-v1", load_case="AW3", **REQUIRED_ENV_KWARGS)
+    env.reset(seed=0)
+    sim = env.unwrapped.simulator
+    empty = build_layout(sim.vehicle, sim.scenario.n_cars, "AW0")
+    ratio = sum(c.body_mass_kg for c in sim.layout.cars) / sum(c.body_mass_kg for c in empty.cars)
+    assert ratio > 1.5
+    gains = load_gains()["modal_skyhook"]
+    for p in (0.5, 1.0):
+        scheduled = {g: {**v, LOAD_SCHEDULE_EXPONENT: p, "full_gain_speed_kmh": 0.0} for g, v in gains.items()}
+        law = ClassicalPolicy(env, "modal_skyhook", gains=scheduled)
+        out = law._scheduled_gains()
+        for group, g in gains.items():
+            assert out[group]["c_min"] == g["c_min"]
+            for key in (k for k in g if k.startswith("c_") and k not in ("c_min", "c_passive")):
+                assert out[group][key] == pytest.approx(g[key] * ratio**p, rel=1e-12), (group, key)
+    bad = {g: {**v, LOAD_SCHEDULE_EXPONENT: -1.0} for g, v in gains.items()}
+    with pytest.raises(ValueError, match="load_mass_exponent = -1.0"):
+        ClassicalPolicy(env, "modal_skyhook", gains=bad)
+    env.close()
