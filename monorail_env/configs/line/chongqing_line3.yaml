@@ -62,15 +62,16 @@ generator:
 # otherwise). Grades are rise per run along the beam; each change of grade is a vertical curve of
 # the radius below, centred on its point (at_m, arc length along the route). Stations stand on the
 # level. The reference grades are an estimate [E] of a hilly Line 3 section, not a surveyed
-# profile: climbs and descents up to the 6 % maximum, with three changes of grade placed on or in a
-# curve's transition (R100 leaving A, the R150 between B and C, R400 leaving C), where running
-# safety and vibration are worst ([S] Machines 10(9):724, 2022, docs/parameters.md).
+# profile: climbs and descents up to the 6 % maximum. Five of the nine vertical curves overlap a
+# plan curve's transitions, three of the changes centred on one (R100 leaving A, R300's exit before
+# B, R400 leaving C; R150 and R800 lie inside a vertical curve whole), where running safety and
+# vibration are worst ([S] Machines 10(9):724, 2022, docs/parameters.md).
 gradients:
   vertical_curve_radius_m: 3000.0   # [E] 0.16 m/s2 of vertical acceleration at 80 km/h (v^2 / R), within metro comfort practice (0.1-0.3 m/s2)
   reference:
     - {at_m: 300.0, grade: 0.045}   # [E] climbing out of A through the R100 curve's entry transition
     - {at_m: 900.0, grade: -0.02}   # [E] a crest at line speed
-    - {at_m: 1200.0, grade: 0.0}    # [E] level into B
+    - {at_m: 1200.0, grade: 0.0}    # [E] level into B, on the R300 curve's exit transition
     - {at_m: 1650.0, grade: -0.06}  # [S] the 6 % maximum grade of the Hitachi Large type (docs/parameters.md §1.1)
     - {at_m: 2350.0, grade: 0.03}   # [E] a sag on the R150 curve, its transitions inside the vertical curve
     - {at_m: 2640.0, grade: 0.0}    # [E] level into C
