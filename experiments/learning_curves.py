@@ -32,7 +32,8 @@ ORACLE = "lqr_oracle"
 #: The fixed controllers each curve is paired with, and how their lines are drawn.
 REFERENCES = {LAW: ("modal skyhook (tuned law)", "--"), ORACLE: ("LQR oracle (exact state)", ":")}
 #: A run's env kwargs that choose its validation beams and windows (passive and the law ride the same).
-BEAM_KWARGS = ("controlled_dampers", "track_classes", "load_cases", "route", "route_seed", "line", "n_cars")
+BEAM_KWARGS = ("controlled_dampers", "track_classes", "load_cases", "route", "route_seed", "line", "n_cars",
+               "gradients")
 
 
 def references(env_id: str) -> tuple[str, ...]:

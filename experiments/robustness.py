@@ -163,6 +163,19 @@ def jobs(controllers: list[str], scenarios: tuple[Scenario, ...] | list[Scenario
     return out
 
 
+def warn_outside_training(controllers: list[str], job_list: list[Job]) -> None:
+    """One warning per policy over the whole study, with each condition's env kwargs (a graded line
+    is another track) over the scenario's."""
+    for ctrl in controllers:
+        if ev._policy_kind(ctrl):
+            runs = dict.fromkeys((sc, dur, cond) for c, sc, _, dur, cond in job_list if c == ctrl)
+            made = []
+            for sc, dur, cond in runs:
+                env_id, kwargs = ev._env_kwargs(ctrl, sc, dur)
+                made.append((env_id, {**kwargs, **cond.env_kwargs}))
+            ev._warn_outside_training(ctrl, made)
+
+
 def run_job(job: Job) -> list[dict[str, Any]]:
     """One episode's per-car rows, labelled with its condition (the policy's out-of-training warning
     is given once for the whole study by ``main``)."""
@@ -384,14 +397,13 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     seeds = [args.seed_base + i for i in range(args.seeds)]
+    if args.gradients and not any(ev.is_line(sc.env_id) for sc in scenarios):
+        parser.error("--gradients: the graded line needs a line scenario (--scenarios 3)")
     try:
         job_list = jobs(controllers, scenarios, seeds, conds, args.duration_s)
     except ValueError as exc:
         parser.error(f"--controllers: {exc}")
-    for ctrl in controllers:  # one warning per policy over the whole study
-        if ev._policy_kind(ctrl):
-            runs = dict.fromkeys((sc, dur) for c, sc, _, dur, _ in job_list if c == ctrl)
-            ev._warn_outside_training(ctrl, [ev._env_kwargs(ctrl, sc, dur) for sc, dur in runs])
+    warn_outside_training(controllers, job_list)
     out = Path(args.out)
     cache = JobCache(out / ".robustness_cache")
     cached = len(cache)

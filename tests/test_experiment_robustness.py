@@ -178,3 +178,27 @@ def test_the_graded_line_runs_on_the_line_alone_and_its_rows_are_kept(m, tmp_pat
     assert law.loc["graded line", "shift_vertical_pts"] == pytest.approx(
         law.loc["graded line", "d_vertical_pct"] - law.loc["default", "d_vertical_pct"])
     assert "| graded line | reference line B AW0 | modal_skyhook |" in (tmp_path / "out" / "robustness.md").read_text()
+
+
+def test_the_graded_line_warns_a_level_trained_policy_and_needs_a_line_scenario(m, tmp_path, monkeypatch):
+    """The study's one warning per policy names the graded track (the condition's kwargs are in it);
+    ``--gradients`` without a line scenario stops with its own error."""
+    seen = []
+
+    def fake_warn(ctrl, runs):
+        seen.extend(kwargs.get("gradients") for _, kwargs in runs)
+
+    class Stop(Exception):
+        pass
+
+    def fake_study(*args, **kwargs):
+        raise Stop
+
+    monkeypatch.setattr(m.ev, "_warn_outside_training", fake_warn)
+    monkeypatch.setattr(m, "run_study", fake_study)
+    with pytest.raises(Stop):
+        m.main(["--controllers", "passive,ppo:default", "--scenarios", "3", "--gradients", "--draws", "0",
+                "--no-calibrated", "--no-noise", "--seeds", "1", "--out", str(tmp_path / "o")])
+    assert True in seen and False in seen
+    with pytest.raises(SystemExit):
+        m.main(["--controllers", "passive", "--scenarios", "0", "--gradients", "--out", str(tmp_path / "o")])

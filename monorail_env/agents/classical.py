@@ -333,14 +333,28 @@ class ClassicalPolicy:
                 raise ValueError(f"gains of {self.law}: {group} needs {list(keys)}; missing {missing}")
         self._parse_dampers()
         self._make_filters()
-        self._quasi_static = QuasiStaticVertical.for_env(env) if self.velocities == "estimated" else None
-        self._load_ratio = load_mass_ratio(env.simulator.layout)
         for group, g in self.gains.items():
             exponent = g.get(LOAD_SCHEDULE_EXPONENT, 0.0)
-            if not (math.isfinite(exponent) and 0.0 <= exponent <= 2.0):
-                raise ValueError(f"{self.law}.{group}.{LOAD_SCHEDULE_EXPONENT} = {exponent!r}: must be in [0, 2] "
-                                 "(0: no load schedule)")
+            if isinstance(exponent, bool) or not isinstance(exponent, int | float) or not (
+                    math.isfinite(exponent) and 0.0 <= exponent <= 2.0):
+                raise ValueError(f"{self.law}.{group}.{LOAD_SCHEDULE_EXPONENT} = {exponent!r}: must be a number in "
+                                 "[0, 2] (0: no load schedule)")
+        self._bound: tuple[int, int] | None = None
         self.reset()
+
+    def _bind(self) -> None:
+        """The parts that read the env's present simulator and beam (its route map, its train's load):
+        built again when either has changed since, e.g. a line env's reset onto another route, or
+        onto another load case's simulator."""
+        env = self.env.unwrapped
+        sim = env.simulator
+        key = (id(sim), id(sim.alignment))
+        if key == self._bound:
+            return
+        self._bound = key
+        self._curve = None if self._curve_lead_hold is None else CurveProximity(env, *self._curve_lead_hold)
+        self._quasi_static = QuasiStaticVertical.for_env(env) if self.velocities == "estimated" else None
+        self._load_ratio = load_mass_ratio(sim.layout)
 
     def _make_filters(self) -> None:
         """The velocity high-passes of each damper group (``VELOCITY_FILTER_GAINS``): on the cars'
@@ -385,7 +399,9 @@ class ClassicalPolicy:
             lead, hold = curve_params[0]
             if lead < 0.0 or hold < 0.0:
                 raise ValueError(f"{self.law}: curve_lead_m = {lead!r}, curve_hold_s = {hold!r}: must be >= 0")
-            self._curve = CurveProximity(env, lead, hold)
+            self._curve_lead_hold: tuple[float, float] | None = (lead, hold)
+        else:
+            self._curve_lead_hold = None
 
     def _check_roll_skyhook_scale(self) -> None:
         if CURVE_ROLL_SKYHOOK_SCALE not in self._gains.get("vertical", {}):
@@ -434,7 +450,10 @@ class ClassicalPolicy:
         return self.gains
 
     def reset(self) -> None:
-        """Forget the roll-rate integral and the curve weight (call at the start of every episode)."""
+        """Forget the roll-rate integral and the curve weight, and read the route map and the load
+        again where the env's simulator or beam has changed (call at the start of every episode)."""
+        if hasattr(self, "_bound"):
+            self._bind()
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)
         self._curve_weight = np.zeros_like(self._roll_rate)
         for part in (getattr(self, "_curve", None), getattr(self, "_quasi_static", None)):

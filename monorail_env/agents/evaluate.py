@@ -323,7 +323,7 @@ def run_env_id(controller: str, scenario: Scenario) -> tuple[str | None, str]:
 #: family runs the line with them off, so that its observation is the one it was trained on.
 LINE_OBSERVATIONS_OFF = {"observe_speed": False, "observe_load": False, "observe_route_preview": False}
 #: A line policy's kwargs that only a line has (dropped where it runs a straight or a curve id).
-LINE_ONLY_KWARGS = ("line", "route", "route_seed", "window_start_m", "load_cases", "track_classes")
+LINE_ONLY_KWARGS = ("line", "route", "route_seed", "window_start_m", "load_cases", "track_classes", "gradients")
 #: The env a line policy runs a straight or curve id on: the id's env with the line's observations
 #: (speed, car mass, route preview from the track's alignment), on the id's beams.
 TRACK_PREVIEW_ENTRY_POINT = "monorail_env.envs.route_observations:MonorailTrackPreviewEnv"
@@ -340,9 +340,10 @@ def _env_kwargs(controller: str, scenario: Scenario, duration_s: float) -> tuple
     class, load and duration over the controller's kwargs (a policy's own env kwargs, its track and
     train length replaced by the id's), with no passive twin and the full info (the evaluation
     reads the episode summary and the dampers' power, not the reward). On a line id: the reference
-    route, its class and load the scenario's alone, the window start left to the reset's seed (so
-    every controller rides the same window for the same seed), a policy from another family with
-    the line's extra observations off (LINE_OBSERVATIONS_OFF)."""
+    route, level (a policy's own ``gradients`` is not passed on; ``run_episode``'s ``env_kwargs`` may
+    set it for every controller alike), its class and load the scenario's alone, the window start
+    left to the reset's seed (so every controller rides the same window for the same seed), a
+    policy from another family with the line's extra observations off (LINE_OBSERVATIONS_OFF)."""
     from . import fixed
     from .safety import split_guarded
 
@@ -352,9 +353,9 @@ def _env_kwargs(controller: str, scenario: Scenario, duration_s: float) -> tuple
     controller, guarded = split_guarded(controller)
     line = is_line(env_id)
     kwargs: dict[str, Any] = {"episode_duration": duration_s}
-    if line:
+    if line:  # the scenario's beam: level unless the caller's env_kwargs ask for grades (run_episode)
         kwargs.update(route="reference", window_start_m=None, load_cases=[scenario.load_case],
-                      track_classes=[scenario.track_class])
+                      track_classes=[scenario.track_class], gradients=False)
     else:
         kwargs.update(speed_kmh=scenario.speed_kmh, track_class=scenario.track_class, load_case=scenario.load_case)
     if fixed.is_fixed(controller):

@@ -190,9 +190,12 @@ class Route:
             if not isinstance(self.vertical, VerticalProfile):
                 raise invalid("vertical", self.vertical, "a VerticalProfile or None (level)")
             length = sum(seg.length_m for seg in self.segments)
-            for i, change in enumerate(self.vertical.changes):
-                if change.at_m > length:
-                    raise invalid(f"vertical.changes[{i}].at_m", change.at_m, f"on the route (at most {length:g} m)")
+            ends = self.vertical.knots_m[1::2] if self.vertical.changes else np.empty(0)
+            for i, (change, end) in enumerate(zip(self.vertical.changes, ends, strict=True)):
+                if end > length:
+                    raise invalid(f"vertical.changes[{i}].at_m", change.at_m,
+                                  f"a vertical curve that ends on the route (this one ends at {end:g} m; the route "
+                                  f"is {length:g} m long)")
         if len(self.stations) < 2:
             raise invalid("stations", [s.name for s in self.stations], "at least two stations (a run between them)")
         stops = [s.stop_m for s in self.stations]
@@ -539,7 +542,7 @@ def generate_vertical_profile(seed: int, route: Route, spec: GradientSpec) -> Ve
         spacing = (run_end - run_start) / (m + 1)
         steps = np.abs(np.diff(np.concatenate([[0.0], grades, [0.0]])))
         # each curve within its point's share of the run: R |dg| <= spacing (less a metre for rounding)
-        grades *= min(1.0, (spacing - 1.0) / (radius * float(steps.max()))) if steps.max() > 0 else 1.0
+        grades *= max(0.0, min(1.0, (spacing - 1.0) / (radius * float(steps.max())))) if steps.max() > 0 else 1.0
         for j, g in enumerate([*grades.tolist(), 0.0]):
             changes.append(GradeChange(run_start + spacing * (j + 0.5), float(g)))
     return VerticalProfile(0.0, tuple(changes), radius)
@@ -616,10 +619,14 @@ def _gradients(data: Any, where: str, reference: Route) -> GradientSpec:
     """A line file's ``gradients:`` section, its reference changes checked on the reference route."""
     fields = {"vertical_curve_radius_m", "reference", "generator"}
     if not isinstance(data, Mapping) or set(data) != fields:
-        raise ConfigError(f"{where}: must be a mapping with exactly {sorted(fields)}")
+        got = sorted(data) if isinstance(data, Mapping) else data
+        raise ConfigError(f"{where} = {got!r}: must be a mapping with exactly {sorted(fields)}")
     gen = data["generator"]
     if not isinstance(gen, Mapping) or set(gen) != {"grade", "sections_per_run"}:
-        raise ConfigError(f"{where}.generator: must be a mapping with exactly ['grade', 'sections_per_run']")
+        raise ConfigError(f"{where}.generator = {gen!r}: must be a mapping with exactly ['grade', 'sections_per_run']")
+    for key in ("grade", "sections_per_run"):
+        if not isinstance(gen[key], Sequence) or isinstance(gen[key], str) or len(gen[key]) != 2:
+            raise ConfigError(f"{where}.generator.{key} = {gen[key]!r}: must be a [low, high] pair")
     try:
         changes = []
         for i, item in enumerate(data["reference"]):
@@ -629,7 +636,12 @@ def _gradients(data: Any, where: str, reference: Route) -> GradientSpec:
         spec = GradientSpec(float(data["vertical_curve_radius_m"]), tuple(changes),
                             (float(gen["grade"][0]), float(gen["grade"][1])),
                             (gen["sections_per_run"][0], gen["sections_per_run"][1]))
-        reference.with_vertical(VerticalProfile(0.0, spec.reference, spec.vertical_curve_radius_m))
-    except (TypeError, ValueError, IndexError) as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+        graded = reference.with_vertical(VerticalProfile(0.0, spec.reference, spec.vertical_curve_radius_m))
+    except (TypeError, ValueError, IndexError) as exc:  # the file's reference[i] is the profile's changes[i]
+        message = str(exc).replace("vertical.changes[", "reference[").replace("changes[", "reference[")
+        raise ConfigError(f"{where}: {message}") from None
+    for station, (start, end) in zip(graded.stations, station_straights_m(graded), strict=True):
+        if np.any(graded.grade(np.linspace(start, end, 61)) != 0.0):
+            raise ConfigError(f"{where}.reference: station {station.name}'s straight ({start:g} - {end:g} m) has a "
+                              "grade; every station must stand on the level (move the changes off it)")
     return spec

@@ -143,3 +143,16 @@ def test_a_policy_trained_on_the_line_runs_the_reference_line(tmp_path):
         rows = run_episode(f"ppo:{tmp_path / 'run'}", scenario, SEED, 0.5)["rows"]
         assert {r["env_id"] for r in rows} == {scenario.env_id.replace("-v0", "-v1")}
         assert all(math.isfinite(r["sperling_lateral"]) for r in rows)
+
+
+def test_a_policys_own_gradients_are_not_passed_on(monkeypatch):
+    """A policy trained with ``gradients=True`` rides the scenario's beam: level on the line (as
+    passive does, so the pair stays paired) and no ``gradients`` kwarg off it (the straight id has none)."""
+    record = {"env_id": "MonorailLine-v1", "env_kwargs": {"gradients": True, "route_preview_at": "each_car"}}
+    monkeypatch.setattr(ev, "_policy_record", lambda controller: (None, record, {}))
+    _, line_kwargs = ev._env_kwargs("ppo:graded_run", _line(), 2.0)
+    assert line_kwargs["gradients"] is False
+    _, passive_kwargs = ev._env_kwargs("passive", _line(), 2.0)
+    assert passive_kwargs["gradients"] is False
+    _, straight = ev._env_kwargs("ppo:graded_run", Scenario("MonorailTrain-v1", 80.0, "B", "AW0"), 2.0)
+    assert "gradients" not in straight

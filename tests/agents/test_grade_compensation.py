@@ -114,3 +114,29 @@ def test_the_load_schedule_scales_the_skyhook_gains_by_the_mass_ratio() -> None:
     with pytest.raises(ValueError, match="load_mass_exponent = -1.0"):
         ClassicalPolicy(env, "modal_skyhook", gains=bad)
     env.close()
+
+
+def test_a_reused_law_reads_each_episodes_route_simulator_and_load() -> None:
+    """One law over many resets of a line env (new routes, two load cases, so two simulators): after
+    each ``reset`` its grade compensation, curve proximity and load ratio read the env's present
+    simulator and beam, not the first episode's."""
+    from monorail_env.agents.classical import load_mass_ratio
+
+    env = gym.make(LINE, comfort_baseline="none", gradients=True, load_cases=["AW0", "AW3"], track_classes=["A"],
+                   episode_duration=0.2, **REQUIRED_ENV_KWARGS)
+    env.reset(seed=1)
+    law = ClassicalPolicy(env, "modal_skyhook")
+    ratios, routes = set(), set()
+    for seed in range(2, 12):
+        env.reset(seed=seed)
+        law.reset()
+        u = env.unwrapped
+        assert law._quasi_static is not None and law._quasi_static._sim is u.simulator
+        assert law._quasi_static._s is u.simulator.alignment.s_m
+        assert law._curve is not None and law._curve._sim is u.simulator
+        assert law._load_ratio == load_mass_ratio(u.simulator.layout)
+        ratios.add(round(law._load_ratio, 6))
+        routes.add(u.route.name)
+        law.predict(env.step(np.zeros(env.action_space.shape, dtype=np.float32))[0])
+    assert len(ratios) == 2 and len(routes) > 1
+    env.close()

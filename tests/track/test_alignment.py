@@ -262,13 +262,13 @@ def test_a_vertical_profile_integrates_to_the_closed_form_elevation() -> None:
     np.testing.assert_allclose(rate, (1 / 2500.0) / (1 + a.grade[inside] ** 2), rtol=1e-6)
 
 
-def test_a_level_profile_samples_the_level_alignment_bit_for_bit() -> None:
+def test_a_level_profile_samples_as_the_segments_level_alignment() -> None:
+    """The profile's path (the elevation angle integrated at the quadrature nodes) on zero grades
+    gives the segments' path (one constant grade per interval) to rounding."""
     from monorail_env.track import VerticalProfile
 
     segs = curve_route(40.0, 30.0, 150.0, 60.0, 40.0, 0.06)
     flat = sample_alignment(segs, ds_m=0.25)
-    again = sample_alignment(segs, ds_m=0.25, vertical=None)
-    np.testing.assert_array_equal(flat.frames(), again.frames())
     levelled = sample_alignment(segs, ds_m=0.25, vertical=VerticalProfile(0.0, (), 3000.0))
     np.testing.assert_allclose(levelled.frames(), flat.frames(), atol=1e-9)
 

@@ -209,8 +209,12 @@ def test_bad_gradient_sections_are_refused_by_name(tmp_path) -> None:
     path = tmp_path / "bad.yaml"
     cases = [
         ({**text["gradients"], "vertical_curve_radius_m": 10.0}, "vertical_curve_radius_m"),
-        ({**text["gradients"], "reference": [{"at_m": 300.0, "grade": 0.3}]}, r"changes\[0\]\.grade"),
-        ({**text["gradients"], "reference": [{"at_m": 9000.0, "grade": 0.01}]}, r"vertical\.changes\[0\]\.at_m"),
+        ({**text["gradients"], "reference": [{"at_m": 300.0, "grade": 0.3}]}, r"reference\[0\]\.grade"),
+        ({**text["gradients"], "reference": [{"at_m": 9000.0, "grade": 0.01}]}, r"reference\[0\]\.at_m = 9000"),
+        ({**text["gradients"], "reference": [{"at_m": 4230.0, "grade": 0.01}]}, r"ends at 4245"),
+        ({**text["gradients"], "reference": [{"at_m": 1400.0, "grade": 0.01}]}, "station B's straight"),
+        ({**text["gradients"], "generator": {"grade": [-0.05, 0.0, 0.05], "sections_per_run": [1, 2]}},
+         r"generator\.grade = \[-0\.05, 0\.0, 0\.05\]"),
         ({**text["gradients"], "generator": {"grade": [0.05, -0.05], "sections_per_run": [1, 2]}}, "grade"),
         ({**text["gradients"], "generator": {"grade": [-0.05, 0.05], "sections_per_run": [0, 2]}},
          "sections_per_run"),

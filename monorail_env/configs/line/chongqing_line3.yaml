@@ -64,7 +64,8 @@ generator:
 # level. The reference grades are an estimate [E] of a hilly Line 3 section, not a surveyed
 # profile: climbs and descents up to the 6 % maximum. Five of the nine vertical curves overlap a
 # plan curve's transitions, three of the changes centred on one (R100 leaving A, R300's exit before
-# B, R400 leaving C; R150 and R800 lie inside a vertical curve whole), where running safety and
+# B, R400 leaving C; the R150 curve lies inside a vertical curve whole, the R800 all but its last
+# 0.5 m), where running safety and
 # vibration are worst ([S] Machines 10(9):724, 2022, docs/parameters.md).
 gradients:
   vertical_curve_radius_m: 3000.0   # [E] 0.16 m/s2 of vertical acceleration at 80 km/h (v^2 / R), within metro comfort practice (0.1-0.3 m/s2)
