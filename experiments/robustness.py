@@ -166,14 +166,17 @@ def jobs(controllers: list[str], scenarios: tuple[Scenario, ...] | list[Scenario
 def warn_outside_training(controllers: list[str], job_list: list[Job]) -> None:
     """One warning per policy over the whole study, with each condition's env kwargs (a graded line
     is another track) over the scenario's."""
+    from monorail_env.agents.safety import split_guarded
+
     for ctrl in controllers:
-        if ev._policy_kind(ctrl):
+        inner = split_guarded(ctrl)[0]  # a guarded policy is warned as its policy
+        if ev._policy_kind(inner):
             runs = dict.fromkeys((sc, dur, cond) for c, sc, _, dur, cond in job_list if c == ctrl)
             made = []
             for sc, dur, cond in runs:
                 env_id, kwargs = ev._env_kwargs(ctrl, sc, dur)
                 made.append((env_id, {**kwargs, **cond.env_kwargs}))
-            ev._warn_outside_training(ctrl, made)
+            ev._warn_outside_training(inner, made)
 
 
 def run_job(job: Job) -> list[dict[str, Any]]:

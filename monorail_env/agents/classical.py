@@ -339,7 +339,7 @@ class ClassicalPolicy:
                     math.isfinite(exponent) and 0.0 <= exponent <= 2.0):
                 raise ValueError(f"{self.law}.{group}.{LOAD_SCHEDULE_EXPONENT} = {exponent!r}: must be a number in "
                                  "[0, 2] (0: no load schedule)")
-        self._bound: tuple[int, int] | None = None
+        self._bound: tuple[Any, Any] | None = None
         self.reset()
 
     def _bind(self) -> None:
@@ -348,10 +348,9 @@ class ClassicalPolicy:
         onto another load case's simulator."""
         env = self.env.unwrapped
         sim = env.simulator
-        key = (id(sim), id(sim.alignment))
-        if key == self._bound:
+        if self._bound is not None and self._bound[0] is sim and self._bound[1] is sim.alignment:
             return
-        self._bound = key
+        self._bound = (sim, sim.alignment)  # the objects, not their ids: an id may be reused
         self._curve = None if self._curve_lead_hold is None else CurveProximity(env, *self._curve_lead_hold)
         self._quasi_static = QuasiStaticVertical.for_env(env) if self.velocities == "estimated" else None
         self._load_ratio = load_mass_ratio(sim.layout)
@@ -451,7 +450,9 @@ class ClassicalPolicy:
 
     def reset(self) -> None:
         """Forget the roll-rate integral and the curve weight, and read the route map and the load
-        again where the env's simulator or beam has changed (call at the start of every episode)."""
+        again where the env's simulator or beam has changed (call at the start of every episode).
+        A reset option that changes the controlled dampers, ``n_cars``, ``ctrl_dt``, the vehicle or
+        the action mode needs a new policy: the dampers and filters are read at construction."""
         if hasattr(self, "_bound"):
             self._bind()
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)

@@ -619,7 +619,7 @@ def _gradients(data: Any, where: str, reference: Route) -> GradientSpec:
     """A line file's ``gradients:`` section, its reference changes checked on the reference route."""
     fields = {"vertical_curve_radius_m", "reference", "generator"}
     if not isinstance(data, Mapping) or set(data) != fields:
-        got = sorted(data) if isinstance(data, Mapping) else data
+        got = sorted(map(str, data)) if isinstance(data, Mapping) else data
         raise ConfigError(f"{where} = {got!r}: must be a mapping with exactly {sorted(fields)}")
     gen = data["generator"]
     if not isinstance(gen, Mapping) or set(gen) != {"grade", "sections_per_run"}:
@@ -640,8 +640,11 @@ def _gradients(data: Any, where: str, reference: Route) -> GradientSpec:
     except (TypeError, ValueError, IndexError) as exc:  # the file's reference[i] is the profile's changes[i]
         message = str(exc).replace("vertical.changes[", "reference[").replace("changes[", "reference[")
         raise ConfigError(f"{where}: {message}") from None
+    knots = graded.vertical.knots_m if graded.vertical is not None else np.empty(0)
     for station, (start, end) in zip(graded.stations, station_straights_m(graded), strict=True):
-        if np.any(graded.grade(np.linspace(start, end, 61)) != 0.0):
+        # the grade is linear between knots: its ends and the knots inside tell all
+        at = np.concatenate([[start, end], knots[(knots > start) & (knots < end)]])
+        if np.any(graded.grade(at) != 0.0):
             raise ConfigError(f"{where}.reference: station {station.name}'s straight ({start:g} - {end:g} m) has a "
                               "grade; every station must stand on the level (move the changes off it)")
     return spec
