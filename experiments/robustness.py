@@ -53,7 +53,7 @@ import pandas as pd
 
 from monorail_env.agents import evaluate as ev
 from monorail_env.agents.evaluate import LINE_SPEED_KMH, Scenario, own_duration_s, run_episode
-from monorail_env.agents.floors import MAX_D2_RISE, MAX_INDEX_RISE_PCT, paired_change
+from monorail_env.agents.floors import MAX_D2_RISE, MAX_INDEX_RISE_PCT, paired_change, with_line_speed_key
 from monorail_env.agents.train import OutOfTrainingConditionsWarning
 from monorail_env.analysis.sensitivity import overrides_for, to_values
 from monorail_env.analysis.sensitivity_ranges import PARAMETERS, Parameter
@@ -144,12 +144,17 @@ def conditions(draws: int = 4, draw_seed: int = 0, paths: tuple[str, ...] = INFL
 Job = tuple[str, Scenario, int, float, Condition]
 
 
+def check_graded_line(conds: list[Condition], scenarios: tuple[Scenario, ...] | list[Scenario]) -> None:
+    """Refuse the graded line's condition where no scenario is a line (it would ride nothing)."""
+    if any(c.kind == "gradients" for c in conds) and not any(ev.is_line(sc.env_id) for sc in scenarios):
+        raise ValueError("the graded line needs a line scenario (--scenarios 3)")
+
+
 def jobs(controllers: list[str], scenarios: tuple[Scenario, ...] | list[Scenario], seeds: list[int],
          conds: list[Condition], duration_s: float | None = None) -> list[Job]:
     """Every (controller, scenario, seed, duration, condition) episode; ``duration_s`` None: each
     scenario's own (``evaluate.own_duration_s``: 20 s on the straight, the whole R100 route)."""
-    if any(c.kind == "gradients" for c in conds) and not any(ev.is_line(sc.env_id) for sc in scenarios):
-        raise ValueError("the graded line needs a line scenario (--scenarios 3)")
+    check_graded_line(conds, scenarios)
     out = []
     for cond, sc, ctrl, seed in itertools.product(conds, scenarios, controllers, seeds):
         if cond.kind == "gradients" and not ev.is_line(sc.env_id):
@@ -206,7 +211,7 @@ def paired(df: pd.DataFrame) -> pd.DataFrame:
     """One row per episode: its car-mean Sperling indices and D2 maximum, passive's on the same
     condition, scenario and seed beside them, and the changes (passive's own row: 0 by construction).
     A line's NaN speed becomes -1, so that its rows are grouped (a NaN key would drop them)."""
-    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))
+    df = with_line_speed_key(df)
     episode = df.groupby([*KEYS, "controller", "seed"], sort=False).agg(
         lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),
         d2=("d2_max", "max"), env_id=("env_id", "first")).reset_index()
@@ -323,7 +328,7 @@ def figure(table: pd.DataFrame, conds: list[Condition], path: Path) -> Path | No
 
 def passive_noise_check(df: pd.DataFrame) -> bool | None:
     """Whether passive's rows on every noise condition equal its default-vehicle rows (None: not run)."""
-    p = df[df.controller == "passive"].assign(speed_kmh=lambda d: d["speed_kmh"].fillna(-1.0))
+    p = with_line_speed_key(df[df.controller == "passive"])
     cols = ["sperling_lateral", "sperling_vertical", "d2_max"]
     on = ["grid_env_id", "speed_kmh", "track_class", "load_case", "seed", "car"]
     base = p[p.condition == "default"][on + cols]
@@ -400,8 +405,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     seeds = [args.seed_base + i for i in range(args.seeds)]
-    if args.gradients and not any(ev.is_line(sc.env_id) for sc in scenarios):
-        parser.error("--gradients: the graded line needs a line scenario (--scenarios 3)")
+    try:
+        check_graded_line(conds, scenarios)
+    except ValueError as exc:
+        parser.error(f"--gradients: {exc}")
     try:
         job_list = jobs(controllers, scenarios, seeds, conds, args.duration_s)
     except ValueError as exc:

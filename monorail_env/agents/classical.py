@@ -453,8 +453,7 @@ class ClassicalPolicy:
         again where the env's simulator or beam has changed (call at the start of every episode).
         A reset option that changes the controlled dampers, ``n_cars``, ``ctrl_dt``, the vehicle or
         the action mode needs a new policy: the dampers and filters are read at construction."""
-        if hasattr(self, "_bound"):
-            self._bind()
+        self._bind()
         self._roll_rate = np.zeros(self.env.unwrapped.simulator.scenario.n_cars)
         self._curve_weight = np.zeros_like(self._roll_rate)
         for part in (getattr(self, "_curve", None), getattr(self, "_quasi_static", None)):

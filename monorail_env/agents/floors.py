@@ -34,6 +34,13 @@ def paired_change(episodes: pd.DataFrame, keys: Sequence[str], sort: bool = True
 
 #: A ``monorail evaluate`` scenario's columns (a line's ``speed_kmh`` is NaN: its profile sets the speed).
 EVALUATION_KEYS = ["grid_env_id", "speed_kmh", "track_class", "load_case"]
+#: The ``speed_kmh`` a line's rows are grouped by (NaN as a group key would drop them).
+LINE_SPEED_KEY = -1.0
+
+
+def with_line_speed_key(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with a line's NaN ``speed_kmh`` as LINE_SPEED_KEY, so that grouping and merging keep its rows."""
+    return df.assign(speed_kmh=df["speed_kmh"].fillna(LINE_SPEED_KEY))
 
 
 def evaluation_floors(df: pd.DataFrame) -> pd.DataFrame:
@@ -41,7 +48,7 @@ def evaluation_floors(df: pd.DataFrame) -> pd.DataFrame:
     and episode, passive's among them): each episode's car-mean Sperling indices and its D2 maximum
     over the cars, paired with passive's on the same seed. A line's NaN speed becomes -1, so its
     rows are kept (a group key of NaN would drop them)."""
-    df = df.assign(speed_kmh=df["speed_kmh"].fillna(-1.0))
+    df = with_line_speed_key(df)
     keys = EVALUATION_KEYS
     episode = df.groupby([*keys, "controller", "seed"]).agg(
         lateral=("sperling_lateral", "mean"), vertical=("sperling_vertical", "mean"),

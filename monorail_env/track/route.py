@@ -190,7 +190,7 @@ class Route:
             if not isinstance(self.vertical, VerticalProfile):
                 raise invalid("vertical", self.vertical, "a VerticalProfile or None (level)")
             length = sum(seg.length_m for seg in self.segments)
-            ends = self.vertical.knots_m[1::2] if self.vertical.changes else np.empty(0)
+            ends = self.vertical.knots_m[1::2]  # each change's curve's end (none without changes)
             for i, (change, end) in enumerate(zip(self.vertical.changes, ends, strict=True)):
                 if end > length:
                     raise invalid(f"vertical.changes[{i}].at_m", change.at_m,
@@ -506,13 +506,17 @@ class GradientSpec:
     sections_per_run: tuple[int, int]
 
     def __post_init__(self) -> None:
-        VerticalProfile(0.0, self.reference, self.vertical_curve_radius_m)  # checks the radius and the changes
+        self.reference_profile()  # checks the radius and the changes
         if len(self.grade) != 2 or not -MAX_GRADE <= self.grade[0] <= self.grade[1] <= MAX_GRADE:
             raise invalid("grade", self.grade, f"a [low, high] pair with -{MAX_GRADE} <= low <= high <= {MAX_GRADE}")
         low, high = self.sections_per_run
         if isinstance(low, bool) or isinstance(high, bool) or not 1 <= int(low) <= int(high) or low != int(low) \
                 or high != int(high):
             raise invalid("sections_per_run", self.sections_per_run, "a [low, high] pair of integers, 1 <= low <= high")
+
+    def reference_profile(self) -> VerticalProfile:
+        """The reference route's grades: level at its start, then ``reference``'s changes."""
+        return VerticalProfile(0.0, self.reference, self.vertical_curve_radius_m)
 
 
 def station_straights_m(route: Route) -> list[tuple[float, float]]:
@@ -571,8 +575,7 @@ class Line:
     def graded_reference(self) -> Route:
         """The reference route with the line file's grades (``gradients.reference``)."""
         spec = self._gradient_spec()
-        return self.reference.with_vertical(VerticalProfile(0.0, spec.reference, spec.vertical_curve_radius_m),
-                                            f"{self.reference.name}-graded")
+        return self.reference.with_vertical(spec.reference_profile(), f"{self.reference.name}-graded")
 
     def _gradient_spec(self) -> GradientSpec:
         if self.gradients is None:
@@ -636,11 +639,12 @@ def _gradients(data: Any, where: str, reference: Route) -> GradientSpec:
         spec = GradientSpec(float(data["vertical_curve_radius_m"]), tuple(changes),
                             (float(gen["grade"][0]), float(gen["grade"][1])),
                             (gen["sections_per_run"][0], gen["sections_per_run"][1]))
-        graded = reference.with_vertical(VerticalProfile(0.0, spec.reference, spec.vertical_curve_radius_m))
+        profile = spec.reference_profile()
+        graded = reference.with_vertical(profile)
     except (TypeError, ValueError, IndexError) as exc:  # the file's reference[i] is the profile's changes[i]
         message = str(exc).replace("vertical.changes[", "reference[").replace("changes[", "reference[")
         raise ConfigError(f"{where}: {message}") from None
-    knots = graded.vertical.knots_m if graded.vertical is not None else np.empty(0)
+    knots = profile.knots_m
     for station, (start, end) in zip(graded.stations, station_straights_m(graded), strict=True):
         # the grade is linear between knots: its ends and the knots inside tell all
         at = np.concatenate([[start, end], knots[(knots > start) & (knots < end)]])
