@@ -42,15 +42,19 @@ if TYPE_CHECKING:  # stable-baselines3 and torch are imported where used: `impor
 
     from ..envs.per_car import CarSlices
 
-ALGOS = ("ppo", "sac", "tqc", "crossq")
+ALGOS = ("ppo", "sac", "tqc", "crossq", "td3")
 #: The off-policy ones (a replay buffer, saved beside each checkpoint; ``actor_init`` applies).
-OFF_POLICY_ALGOS = ("sac", "tqc", "crossq")
+OFF_POLICY_ALGOS = ("sac", "tqc", "crossq", "td3")
+#: The off-policy ones with a deterministic actor, which explore by ``noise_type`` / ``noise_std``.
+DETERMINISTIC_ALGOS = ("td3",)
+#: rl-baselines3-zoo's exploration-noise kinds (its ``noise_type`` key) and SB3's classes for them.
+NOISE_TYPES = {"normal": "NormalActionNoise", "ornstein-uhlenbeck": "OrnsteinUhlenbeckActionNoise"}
 #: Seeds of the evaluation episodes start here: never used for training (held out).
 EVAL_SEED_OFFSET = 1_000_000
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm's constructor.
 NON_ALGO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "frame_stack", "env_wrapper", "per_car",
                  "callback", "vec_env_wrapper", "monitor_kwargs", "normalize_kwargs", "lagrangian", "init_from",
-                 "actor_init", "clone_from", "conservative_critic")
+                 "actor_init", "clone_from", "conservative_critic", "noise_type", "noise_std", "advantage_weighted")
 
 
 def hyperparams_dir() -> Path:
@@ -501,6 +505,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     hp = load_hyperparams(algo, env_id, conf_file)
     conservative = _conservative_callbacks(algo, hp)  # checked before any env or teacher is loaded
     clone = _clone_spec(algo, hp)
+    awac = _advantage_weighted_spec(algo, hp, clone)
     teacher = _load_teacher(clone["run"], env_id) if clone is not None else None
     env_kwargs = {**hp.get("env_kwargs", {}), **(extra_env_kwargs or {})}
     n = int(n_envs or hp.get("n_envs", 1))
@@ -524,7 +529,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
         env = VecNormalize(env, **norm_kwargs)
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                                 **{k: v for k, v in norm_kwargs.items() if k != "norm_reward"})
-    algo_kwargs = {k: v for k, v in hp.items() if k not in NON_ALGO_KEYS}
+    algo_kwargs = algorithm_kwargs(algo, hp, int(np.prod(env.action_space.shape)))
     cls = _algorithm(algo)
     out.mkdir(parents=True, exist_ok=True)
     for stale in out.glob(".train.*"):  # staging folders of a run that was killed
@@ -580,11 +585,7 @@ def train(algo: str, env_id: str, out: Path, *, timesteps: int | None = None, se
     ]
     lagrangian = _lagrangian(hp, env_kwargs, state / "lagrangian.csv", agents_per_episode)
     callbacks += lagrangian
-    if clone is not None and teacher is not None:
-        from .clone import actor_hold_callback
-
-        callbacks.append(actor_hold_callback(clone["hold_steps"] * agents_per_episode, teacher[0],
-                                             clone.get("bc_alpha"), teacher[1]))
+    callbacks += _actor_callbacks(clone, teacher, awac, agents_per_episode)
     callbacks += conservative
     t0 = time.perf_counter()
     try:
@@ -640,11 +641,14 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     mean: on the line +7 % lateral before any learning, docs/control_operating_range.md)."""
     import torch
 
+    actor = getattr(model, "actor", None)
+    if isinstance(getattr(actor, "mu", None), torch.nn.Sequential):  # TD3: a deterministic mean, tanh-squashed
+        _zero_deterministic_actor(model, actor_init)
+        return
     if not (isinstance(actor_init, dict) and set(actor_init) == {"log_std"}):
         raise ValueError(f"actor_init = {actor_init!r}: expected a mapping {{log_std: <float>}} (the initial "
                          "log standard deviation of the zero-mean actor)")
     log_std = float(actor_init["log_std"])
-    actor = getattr(model, "actor", None)
     mean = getattr(actor, "mu", None)
     spread = getattr(actor, "log_std", None)
     if not isinstance(mean, torch.nn.Linear) or not isinstance(spread, torch.nn.Linear):
@@ -657,6 +661,55 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
         mean.bias.zero_()
         spread.weight.zero_()
         spread.bias.fill_(log_std)
+
+
+def _zero_deterministic_actor(model: Any, actor_init: Any) -> None:
+    """TD3's actor (and its target) started at action 0: the last layer before the tanh zero. Its
+    spread is the exploration noise's (``noise_std``), so ``actor_init`` is the empty mapping ``{}``."""
+    import torch
+
+    if actor_init != {}:
+        raise ValueError(f"actor_init = {actor_init!r}: a deterministic actor (TD3) takes the empty mapping {{}} "
+                         "(its mean started at zero; its spread is noise_std)")
+    last = [m for m in model.actor.mu if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.zero_()
+    model.actor_target.load_state_dict(model.actor.state_dict())
+
+
+def algorithm_kwargs(algo: str, hp: dict[str, Any], n_actions: int) -> dict[str, Any]:
+    """The algorithm constructor's arguments of a zoo entry: every key but ``NON_ALGO_KEYS``, and the
+    ``action_noise`` its ``noise_type`` / ``noise_std`` give (``action_noise``)."""
+    kwargs = {k: v for k, v in hp.items() if k not in NON_ALGO_KEYS}
+    noise = action_noise(algo, hp, n_actions)
+    if noise is not None:
+        kwargs["action_noise"] = noise
+    return kwargs
+
+
+def action_noise(algo: str, hp: dict[str, Any], n_actions: int) -> Any:
+    """The exploration noise of a deterministic actor from the zoo keys ``noise_type`` (``NOISE_TYPES``)
+    and ``noise_std`` (on the policy's [-1, 1] action scale, each action alike), as SB3's
+    ``action_noise``; None where the entry has neither. A stochastic actor (SAC, TQC, CrossQ) explores
+    by its own spread, so the keys are refused for it; TD3 without them is refused too (its actor
+    would never explore)."""
+    kind, std = hp.get("noise_type"), hp.get("noise_std")
+    if algo not in DETERMINISTIC_ALGOS:
+        if kind is not None or std is not None:
+            raise ValueError(f"noise_type / noise_std with algo = {algo!r}: exploration noise is for the "
+                             f"deterministic actors {list(DETERMINISTIC_ALGOS)} only")
+        return None
+    if kind not in NOISE_TYPES:
+        raise ValueError(f"noise_type = {kind!r}: allowed values are {list(NOISE_TYPES)} ({algo} explores only "
+                         "by this noise)")
+    if isinstance(std, bool) or not isinstance(std, int | float) or not (np.isfinite(std) and 0.0 < std <= 1.0):
+        raise ValueError(f"noise_std = {std!r}: must be a number in (0, 1] (the noise's standard deviation on "
+                         "the [-1, 1] action scale)")
+    from stable_baselines3.common import noise
+
+    cls = getattr(noise, NOISE_TYPES[kind])
+    return cls(mean=np.zeros(n_actions), sigma=float(std) * np.ones(n_actions))
 
 
 def _initialise(model: Any, env: Any, hp: dict[str, Any], clone: dict[str, Any] | None,
@@ -706,6 +759,38 @@ def _conservative_callbacks(algo: str, hp: dict[str, Any]) -> list[Any]:
 
     spec = conservative_options(hp["conservative_critic"], algo)
     return [conservative_critic_callback(spec["alpha"], spec["actions"])]
+
+
+def _actor_callbacks(clone: dict[str, Any] | None, teacher: tuple[Any, Any] | None, awac: dict[str, float] | None,
+                     agents_per_step: int) -> list[Any]:
+    """The callbacks on the off-policy actor's optimiser: the advantage-weighted actor (which holds the
+    actor through a clone's hold itself: one hook on the optimiser), or a clone's hold (and TD3+BC-form
+    term), or none."""
+    hold = clone["hold_steps"] * agents_per_step if clone is not None else 0
+    if awac is not None:
+        from .advantage_weighted import advantage_weighted_callback
+
+        return [advantage_weighted_callback(awac["temperature"], awac["max_weight"], hold)]
+    if clone is not None and teacher is not None:
+        from .clone import actor_hold_callback
+
+        return [actor_hold_callback(hold, teacher[0], clone.get("bc_alpha"), teacher[1])]
+    return []
+
+
+def _advantage_weighted_spec(algo: str, hp: dict[str, Any], clone: dict[str, Any] | None) -> dict[str, float] | None:
+    """The checked ``advantage_weighted`` entry (agents/advantage_weighted.py), or None without one. Not
+    with a TD3+BC-form term (``clone_from.bc_alpha``): both set the actor's loss."""
+    if hp.get("advantage_weighted") is None:
+        return None
+    from .advantage_weighted import advantage_weighted_options
+
+    spec = advantage_weighted_options(hp["advantage_weighted"], algo)
+    if clone is not None and clone.get("bc_alpha") is not None:
+        raise ValueError("advantage_weighted: not with clone_from.bc_alpha (each sets the actor's loss)")
+    if hp.get("conservative_critic") is not None:
+        raise ValueError("advantage_weighted: not with conservative_critic (one change to SAC at a time)")
+    return spec
 
 
 def _clone_spec(algo: str, hp: dict[str, Any]) -> dict[str, Any] | None:
@@ -769,7 +854,8 @@ def _copy_records(state: Path, stage: Path) -> None:
 
 
 def _algorithm(algo: str) -> Any:
-    """The class that trains ``algo``: SB3's PPO or SAC, or sb3-contrib's TQC (truncated quantile
+    """The class that trains ``algo``: SB3's PPO, SAC or TD3 (Fujimoto et al. 2018: a deterministic actor,
+    clipped double critics, delayed actor updates and a smoothed target), or sb3-contrib's TQC (truncated quantile
     critics, Kuznetsov et al. 2020: SAC whose critics' top quantiles are dropped against the
     overestimation that made SAC drift here) or CrossQ (Bhatt et al. 2024: SAC without target
     networks, its critics batch-renormalised; the ``contrib`` extra)."""
@@ -781,7 +867,7 @@ def _algorithm(algo: str) -> Any:
         except ImportError as exc:  # pragma: no cover - exercised only without the extra
             raise ValueError(f"algo = {algo!r} needs sb3-contrib: pip install 'monorail-env[contrib]'") from exc
         return sb3_contrib.TQC if algo == "tqc" else sb3_contrib.CrossQ
-    classes: dict[str, Any] = {"ppo": sb3.PPO, "sac": sb3.SAC}
+    classes: dict[str, Any] = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
     if algo not in classes:
         raise ValueError(f"algo = {algo!r}: allowed values are {list(ALGOS)}")
     return classes[algo]

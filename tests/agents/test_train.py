@@ -225,6 +225,82 @@ def test_actor_init_starts_tqc_and_crossq_at_action_zero(algo):
     np.testing.assert_allclose(log_std.numpy(), -2.0)
 
 
+def test_actor_init_starts_td3_and_its_target_at_action_zero():
+    """TD3's deterministic actor: ``actor_init: {}`` zeroes the layer before its tanh, in the actor and
+    its target (the critic's targets read the target actor), so every observation gets action 0; a
+    SAC-style spread is refused, since TD3's spread is its exploration noise."""
+    from stable_baselines3 import TD3
+
+    from monorail_env.agents.train import initialise_actor_at_zero
+
+    model = TD3("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", policy_kwargs={"net_arch": [16, 16]})
+    obs = np.random.default_rng(2).normal(size=(8, 3)).astype(np.float32)
+    assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 1e-3
+    with pytest.raises(ValueError, match="takes the empty mapping"):
+        initialise_actor_at_zero(model, {"log_std": -2.0})
+    initialise_actor_at_zero(model, {})
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+    import torch
+
+    with torch.no_grad():
+        np.testing.assert_array_equal(model.actor_target(torch.as_tensor(obs)).numpy(), 0.0)
+
+
+def test_action_noise_from_the_zoo_keys_for_td3_only():
+    """``noise_type`` / ``noise_std`` give TD3 SB3's noise with that spread on every action; they are
+    refused for a stochastic actor, a TD3 without them, an unknown kind and a spread outside (0, 1]."""
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    from monorail_env.agents.train import action_noise, algorithm_kwargs
+
+    noise = action_noise("td3", {"noise_type": "normal", "noise_std": 0.2}, 6)
+    assert isinstance(noise, NormalActionNoise)
+    np.testing.assert_array_equal(noise._sigma, np.full(6, 0.2))
+    samples = np.array([noise() for _ in range(4000)])
+    np.testing.assert_allclose(samples.std(axis=0), 0.2, rtol=0.06)
+    assert isinstance(action_noise("td3", {"noise_type": "ornstein-uhlenbeck", "noise_std": 0.1}, 2),
+                      OrnsteinUhlenbeckActionNoise)
+    kwargs = algorithm_kwargs("td3", {"noise_type": "normal", "noise_std": 0.2, "gamma": 0.9, "n_envs": 4}, 6)
+    assert set(kwargs) == {"gamma", "action_noise"}
+    assert action_noise("sac", {"gamma": 0.9}, 6) is None
+    with pytest.raises(ValueError, match="noise_type / noise_std with algo = 'sac'"):
+        action_noise("sac", {"noise_std": 0.2}, 6)
+    with pytest.raises(ValueError, match="noise_type = None"):
+        action_noise("td3", {}, 6)
+    with pytest.raises(ValueError, match="noise_type = 'pink'"):
+        action_noise("td3", {"noise_type": "pink", "noise_std": 0.2}, 6)
+    for bad in (0.0, 1.5, float("nan"), "0.2", True):
+        with pytest.raises(ValueError, match="noise_std = "):
+            action_noise("td3", {"noise_type": "normal", "noise_std": bad}, 6)
+
+
+@pytest.mark.slow
+def test_td3_trains_from_passive_saves_its_buffer_and_reloads(tmp_path):
+    """``--algo td3``: a short run started at action 0 with its noise writes the replay buffer beside
+    each checkpoint, and ``SB3Policy`` reloads it as TD3 whose deterministic actions repeat."""
+    import yaml
+    from stable_baselines3 import TD3
+
+    conf = tmp_path / "td3.yml"
+    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
+        "n_envs": 1, "n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64, "batch_size": 32,
+        "buffer_size": 1000, "actor_init": {}, "noise_type": "normal", "noise_std": 0.2,
+        "policy_kwargs": "dict(net_arch=[16, 16])"}}))
+    out = tmp_path / "td3"
+    info = train("td3", "MonorailSingleCar-v0", out, seed=1, conf_file=str(conf), eval_freq=128, eval_episodes=1,
+                 save_freq=128, progress=False, extra_env_kwargs={"episode_duration": 1.0})
+    assert info["algo"] == "td3" and info["timesteps"] == 256
+    assert list((out / "checkpoints").glob("*replay_buffer*"))
+    policy = SB3Policy(out)
+    assert isinstance(policy.model, TD3)
+    record = json.loads((out / "env_kwargs.json").read_text())
+    env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
+    obs, _ = env.reset(seed=123)
+    action = policy.predict(obs)[0]
+    assert env.action_space.contains(action.astype(np.float32))
+    np.testing.assert_array_equal(action, SB3Policy(out).predict(obs)[0])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", ["tqc", "crossq"])
 def test_contrib_off_policy_trains_saves_its_buffer_and_reloads(tmp_path, algo):
