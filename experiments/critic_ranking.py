@@ -12,6 +12,10 @@ and the deterministic policy drives on for ``--horizon`` steps. The car's discou
 branch (its per-car training reward, gamma the run's) gives the true difference
 ``dG = G(mu + d) - G(mu - d)``, with nothing random in it but the choice of state; the critic's is
 ``dQ = Q(s, mu + d) - Q(s, mu - d)`` (the smaller of SAC's twin critics, as its actor reads them).
+SAC's critic values the stochastic policy's soft return, the branches drive on with the mean: a
+critic that is right about its own target still differs from dG by that, but not in sign at random.
+A pair where either branch ends (a lift-off, the window's end) before its horizon is left out and
+counted (``dropped`` in the summary).
 
 Reported per run: the correlation of dQ with dG over the states, how often their signs agree, the
 spread of each, and the share of dG the first step's reward already holds. A critic an actor can
@@ -42,6 +46,8 @@ from monorail_env.resume import staged_outputs
 SEED_BASE = 4_100_000
 #: Cars of the line's trains: SB3 counts each car's step, so a checkpoint's name counts 4 per train step.
 N_CARS = 4
+#: ``per_car`` options that change the learner's reward or actions away from ``car_rewards`` on every damper.
+UNSUPPORTED_PER_CAR = ("residual", "comfort_relative", "termination_relative")
 #: The seed of the branch points' cars and directions.
 CHOICE_SEED = 0
 
@@ -56,10 +62,12 @@ def load_run(spec: str) -> dict[str, Any]:
     info = json.loads((run / "train_info.json").read_text())
     record = json.loads((run / "env_kwargs.json").read_text())
     per_car = record.get("per_car")
-    if record["env_id"] != "MonorailLine-v1" or not isinstance(per_car, dict) or {"residual", "comfort_relative"} & {
+    if info["algo"] != "sac":
+        raise ValueError(f"--run {spec!r}: a {info['algo']} run; the measurement reads SAC's actor and twin critics")
+    if record["env_id"] != "MonorailLine-v1" or not isinstance(per_car, dict) or set(UNSUPPORTED_PER_CAR) & {
             k for k, v in per_car.items() if v}:
-        raise ValueError(f"--run {spec!r}: needs a per-car MonorailLine-v1 run on every damper (no residual or "
-                         "comfort_relative)")
+        raise ValueError(f"--run {spec!r}: needs a per-car MonorailLine-v1 run on every damper (per_car a mapping "
+                         f"without {list(UNSUPPORTED_PER_CAR)})")
     n = int(steps) * N_CARS  # a train step of each car counts once in SB3 (monorail train's checkpoints)
     stem = run / "checkpoints" / f"{info['algo']}_MonorailLine-v1"
     model = _algorithm(info["algo"]).load(f"{stem}_{n}_steps.zip", device="cpu")
@@ -116,7 +124,9 @@ def critic_difference(run: dict[str, Any], o: np.ndarray, car: int, a_plus: np.n
     return float(q[0] - q[1])
 
 
-def measure(run: dict[str, Any], windows: int, times: list[int], delta: float, horizon: int) -> list[dict[str, Any]]:
+def measure(run: dict[str, Any], windows: int, times: list[int], delta: float, horizon: int,
+            dropped: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per branch point whose two branches both reach their horizon; the others go to ``dropped``."""
     rng = np.random.default_rng(CHOICE_SEED)
     rows = []
     jobs = [(SEED_BASE + w, t) for w in range(windows) for t in times]
@@ -125,13 +135,15 @@ def measure(run: dict[str, Any], windows: int, times: list[int], delta: float, h
         direction = rng.normal(size=run["model"].action_space.shape[0])
         direction /= np.linalg.norm(direction)
         _, _, o, mean = branch(run, seed, t, car, None, 0)  # the state and the actor's mean there
-        if o is None or mean is None:
+        if o is None or mean is None:  # the window ended before the branch point
+            dropped.append({"run": run["label"], "seed": seed, "t_step": t})
             continue
         a_plus = np.clip(mean[car] + delta * direction, -1.0, 1.0)
         a_minus = np.clip(mean[car] - delta * direction, -1.0, 1.0)
         g_plus, r_plus, _, _ = branch(run, seed, t, car, a_plus, horizon)
         g_minus, r_minus, _, _ = branch(run, seed, t, car, a_minus, horizon)
         if not (np.isfinite(g_plus) and np.isfinite(g_minus)):
+            dropped.append({"run": run["label"], "seed": seed, "t_step": t})
             continue
         rows.append({"run": run["label"], "seed": seed, "t_step": t, "car": car, "g_plus": g_plus, "g_minus": g_minus,
                      "d_return": g_plus - g_minus, "d_first_reward": r_plus - r_minus,
@@ -139,10 +151,11 @@ def measure(run: dict[str, Any], windows: int, times: list[int], delta: float, h
     return rows
 
 
-def summary(df: pd.DataFrame) -> pd.DataFrame:
+def summary(df: pd.DataFrame, dropped: pd.DataFrame | None = None) -> pd.DataFrame:
     out = []
     for label, g in df.groupby("run", sort=False):
-        out.append({"run": label, "states": len(g),
+        lost = 0 if dropped is None or dropped.empty else int((dropped.run == label).sum())
+        out.append({"run": label, "states": len(g), "dropped": lost,
                     "corr(dQ, dG)": float(np.corrcoef(g.d_critic, g.d_return)[0, 1]),
                     "rank corr": float(g.d_critic.rank().corr(g.d_return.rank())),
                     "signs agree": float((np.sign(g.d_critic) == np.sign(g.d_return)).mean()),
@@ -155,7 +168,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--run", action="append", required=True, help="label=run_folder@train_steps")
     parser.add_argument("--windows", type=int, default=4)
-    parser.add_argument("--times", default="300,600,900,1200,1500", help="branch steps (10 ms control steps)")
+    parser.add_argument("--times", default="300,600,900,1200,1500", help="branch points, control steps of the env")
     parser.add_argument("--delta", type=float, default=0.3, help="the actions' offset from the mean, [-1, 1] scale")
     parser.add_argument("--horizon", type=int, default=250, help="steps after the branch (250: gamma 0.98^250 = 0.006)")
     parser.add_argument("--out", type=Path, required=True)
@@ -164,13 +177,14 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--delta = {args.delta}: must be in (0, 1]")
     times = [int(x) for x in args.times.split(",")]
     started = time.perf_counter()
-    rows = []
+    rows: list[dict[str, Any]] = []
+    dropped: list[dict[str, Any]] = []
     for spec in args.run:
-        rows += measure(load_run(spec), args.windows, times, args.delta, args.horizon)
+        rows += measure(load_run(spec), args.windows, times, args.delta, args.horizon, dropped)
     if not rows:
         raise SystemExit("no branch point was reached: every window ended before its branch")
     df = pd.DataFrame(rows)
-    table = summary(df)
+    table = summary(df, pd.DataFrame(dropped, columns=["run", "seed", "t_step"]))
     wall = time.perf_counter() - started
     with staged_outputs(args.out) as stage:
         df.to_csv(stage / "ranking.csv", index=False)

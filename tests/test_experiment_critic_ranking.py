@@ -50,8 +50,8 @@ def test_the_summary_against_numpy():
     d_return = rng.normal(size=50)
     d_critic = 0.5 * d_return + rng.normal(size=50)
     df = pd.DataFrame({"run": "a", "d_return": d_return, "d_critic": d_critic, "d_first_reward": 0.1 * d_return})
-    row = m.summary(df).iloc[0]
-    assert row["states"] == 50
+    row = m.summary(df, pd.DataFrame({"run": ["a", "b"], "seed": [1, 2], "t_step": [3, 4]})).iloc[0]
+    assert row["states"] == 50 and row["dropped"] == 1
     assert row["corr(dQ, dG)"] == pytest.approx(np.corrcoef(d_critic, d_return)[0, 1])
     assert row["signs agree"] == pytest.approx(np.mean(np.sign(d_critic) == np.sign(d_return)))
     assert row["first step's share of dG"] == pytest.approx(0.1)

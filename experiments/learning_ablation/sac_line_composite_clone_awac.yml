@@ -4,6 +4,8 @@
 # al. 2020): after the hold each actor step fits the replayed actions, weighted by exp(A / std(A)),
 # A = Q(s, a) - Q(s, mu(s)), at most 20, instead of climbing the critic's gradient. Freed, SAC's actor
 # left the actions its critic had learned from and rode worse than its start at every checkpoint.
+# The entropy coefficient no longer reaches that actor, so target_entropy does not set its spread
+# (agents/advantage_weighted.py): 0.47 before the tanh at 62.5 k.
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_composite_clone_awac.yml --seed 0 --out runs/line/sac_clone_awac_s0 --eval-freq 12500 --save-freq 12500 --no-progress
 MonorailLine-v1:
   per_car:

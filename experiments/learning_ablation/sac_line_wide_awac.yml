@@ -2,7 +2,8 @@
 # the line, its actor started at the passive damper, exploring at target entropy 0) with the
 # advantage-weighted actor (agents/advantage_weighted.py; AWAC, Nair et al. 2020): each actor step
 # fits the replayed actions, weighted by exp(A / std(A)), A = Q(s, a) - Q(s, mu(s)), at most 20,
-# instead of climbing the critic's gradient.
+# instead of climbing the critic's gradient. The entropy coefficient no longer reaches that actor, so
+# target_entropy does not set its spread (agents/advantage_weighted.py): 0.83 before the tanh by 100 k.
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_wide_awac.yml --seed 0 --timesteps 100000 --eval-freq 12500 --eval-episodes 3 --save-freq 12500 --out runs/curves/sac_wide_awac_s0 --no-progress
 MonorailLine-v1:
   per_car:

@@ -21,9 +21,13 @@ gradient of
 
 on a fresh replay batch: ``a_i`` the replayed action, ``mu`` the actor's deterministic action, Q the
 smaller of SAC's twin critics, the advantages scaled by their spread over the batch (so that the
-temperature does not depend on the reward's units; AWR normalises alike). The critic, its target and
-the entropy coefficient train as in SAC (the coefficient from the actor's own samples), so the
-spread the actor explores with is still SAC's ``target_entropy``.
+temperature does not depend on the reward's units; AWR normalises alike). The critic and its target
+train as in SAC. SAC's entropy coefficient still trains and still scales the entropy bonus in the
+critic's target, but it no longer reaches the actor: SAC's actor loss was its only path there. The
+actor's spread is fitted by the weighted likelihood alone, so ``target_entropy`` does not set it (on
+the line task the spread before the tanh widened from 0.25 to a median 0.83 by 100 k steps while the
+coefficient fell to 1e-4; docs/control_operating_range.md). rlkit's AWAC keeps an entropy term in
+the actor's loss; this one does not.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ ADVANTAGE_WEIGHTED_KEYS = {"temperature": "a finite number > 0 (the advantage's 
 ADVANTAGE_WEIGHTED_ALGOS = ("sac",)
 #: Replayed actions are clipped to +-(1 - this) before the tanh's inverse (a log-probability at +-1 is -inf).
 ACTION_EDGE = 1e-6
-#: The advantages' spread is floored here (a batch of equal advantages weighs every sample 1).
+#: The advantages' spread is floored here (a batch whose advantages are all 0 weighs every sample 1).
 MIN_ADVANTAGE_SPREAD = 1e-8
 
 

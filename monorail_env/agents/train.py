@@ -1,4 +1,4 @@
-"""``monorail train --algo ppo|sac|tqc|crossq --env <id>``: train an SB3 agent on a monorail environment.
+"""``monorail train --algo ppo|sac|td3|tqc|crossq --env <id>``: train an SB3 agent on a monorail environment.
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` keyed by env id, in the
 rl-baselines3-zoo format (so ``python -m rl_zoo3.train --gym-packages monorail_env ...`` reads the
@@ -642,7 +642,7 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     import torch
 
     actor = getattr(model, "actor", None)
-    if isinstance(getattr(actor, "mu", None), torch.nn.Sequential):  # TD3: a deterministic mean, tanh-squashed
+    if hasattr(model, "actor_target"):  # TD3: a deterministic mean, tanh-squashed, and its target copy
         _zero_deterministic_actor(model, actor_init)
         return
     if not (isinstance(actor_init, dict) and set(actor_init) == {"log_std"}):
@@ -691,9 +691,11 @@ def algorithm_kwargs(algo: str, hp: dict[str, Any], n_actions: int) -> dict[str,
 def action_noise(algo: str, hp: dict[str, Any], n_actions: int) -> Any:
     """The exploration noise of a deterministic actor from the zoo keys ``noise_type`` (``NOISE_TYPES``)
     and ``noise_std`` (on the policy's [-1, 1] action scale, each action alike), as SB3's
-    ``action_noise``; None where the entry has neither. A stochastic actor (SAC, TQC, CrossQ) explores
-    by its own spread, so the keys are refused for it; TD3 without them is refused too (its actor
-    would never explore)."""
+    ``action_noise``; None for a stochastic actor (SAC, TQC, CrossQ), which explores by its own spread
+    and whose entry may not have the keys. TD3 without them is refused (its actor would never
+    explore). For ``ornstein-uhlenbeck`` ``noise_std`` is SB3's ``sigma``, as rl-baselines3-zoo passes
+    it: the process's stationary spread is about sigma / sqrt(2 theta), 1.8 sigma at SB3's theta 0.15
+    (measured on SB3's class: 1.86), with a correlation time of 1 / (theta dt) steps."""
     kind, std = hp.get("noise_type"), hp.get("noise_std")
     if algo not in DETERMINISTIC_ALGOS:
         if kind is not None or std is not None:

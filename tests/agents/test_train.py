@@ -200,6 +200,8 @@ def test_actor_init_starts_sac_at_action_zero_with_the_set_spread():
         initialise_actor_at_zero(model, -2.0)
     with pytest.raises(ValueError, match="only SAC"):
         initialise_actor_at_zero(PPO("MlpPolicy", "Pendulum-v1", device="cpu"), {"log_std": -2.0})
+    with pytest.raises(ValueError, match="non-gSDE"):  # its mean is a Sequential too, but it is no TD3
+        initialise_actor_at_zero(SAC("MlpPolicy", "Pendulum-v1", device="cpu", use_sde=True), {"log_std": -2.0})
 
 
 
