@@ -277,53 +277,31 @@ def test_action_noise_from_the_zoo_keys_for_td3_only():
 
 
 @pytest.mark.slow
-def test_td3_trains_from_passive_saves_its_buffer_and_reloads(tmp_path):
-    """``--algo td3``: a short run started at action 0 with its noise writes the replay buffer beside
-    each checkpoint, and ``SB3Policy`` reloads it as TD3 whose deterministic actions repeat."""
+@pytest.mark.parametrize("algo", ["tqc", "crossq", "td3"])
+def test_off_policy_trains_saves_its_buffer_and_reloads(tmp_path, algo):
+    """``--algo tqc`` and ``--algo crossq`` (sb3-contrib) and ``--algo td3`` (started at action 0,
+    exploring by its noise): a short run writes the replay buffer beside each checkpoint, and
+    ``SB3Policy`` reloads it as that algorithm whose deterministic actions repeat."""
+    import sb3_contrib
     import yaml
     from stable_baselines3 import TD3
 
-    conf = tmp_path / "td3.yml"
-    conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
-        "n_envs": 1, "n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64, "batch_size": 32,
-        "buffer_size": 1000, "actor_init": {}, "noise_type": "normal", "noise_std": 0.2,
-        "policy_kwargs": "dict(net_arch=[16, 16])"}}))
-    out = tmp_path / "td3"
-    info = train("td3", "MonorailSingleCar-v0", out, seed=1, conf_file=str(conf), eval_freq=128, eval_episodes=1,
-                 save_freq=128, progress=False, extra_env_kwargs={"episode_duration": 1.0})
-    assert info["algo"] == "td3" and info["timesteps"] == 256
-    assert list((out / "checkpoints").glob("*replay_buffer*"))
-    policy = SB3Policy(out)
-    assert isinstance(policy.model, TD3)
-    record = json.loads((out / "env_kwargs.json").read_text())
-    env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
-    obs, _ = env.reset(seed=123)
-    action = policy.predict(obs)[0]
-    assert env.action_space.contains(action.astype(np.float32))
-    np.testing.assert_array_equal(action, SB3Policy(out).predict(obs)[0])
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("algo", ["tqc", "crossq"])
-def test_contrib_off_policy_trains_saves_its_buffer_and_reloads(tmp_path, algo):
-    """``--algo tqc`` and ``--algo crossq`` (sb3-contrib): a short run writes the replay buffer beside
-    each checkpoint, and ``SB3Policy`` reloads it as that algorithm whose deterministic actions repeat."""
-    import sb3_contrib
-    import yaml
-
-    own = ({"top_quantiles_to_drop_per_net": 2, "policy_kwargs": "dict(net_arch=[16, 16], n_quantiles=5)"}
-           if algo == "tqc" else {"policy_delay": 2, "policy_kwargs": "dict(net_arch=[16, 16])"})
+    own = {"tqc": {"top_quantiles_to_drop_per_net": 2, "policy_kwargs": "dict(net_arch=[16, 16], n_quantiles=5)",
+                   "actor_init": {"log_std": -2.0}},
+           "crossq": {"policy_delay": 2, "policy_kwargs": "dict(net_arch=[16, 16])", "actor_init": {"log_std": -2.0}},
+           "td3": {"policy_kwargs": "dict(net_arch=[16, 16])", "actor_init": {}, "noise_type": "normal",
+                   "noise_std": 0.2}}[algo]
     conf = tmp_path / f"{algo}.yml"
     conf.write_text(yaml.safe_dump({"MonorailSingleCar-v0": {
         "n_envs": 1, "n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64, "batch_size": 32,
-        "buffer_size": 1000, "actor_init": {"log_std": -2.0}, **own}}))
+        "buffer_size": 1000, **own}}))
     out = tmp_path / algo
     info = train(algo, "MonorailSingleCar-v0", out, seed=1, conf_file=str(conf), eval_freq=128, eval_episodes=1,
                  save_freq=128, progress=False, extra_env_kwargs={"episode_duration": 1.0})
     assert info["algo"] == algo and info["timesteps"] == 256
     assert list((out / "checkpoints").glob("*replay_buffer*"))
     policy = SB3Policy(out)
-    assert isinstance(policy.model, sb3_contrib.TQC if algo == "tqc" else sb3_contrib.CrossQ)
+    assert isinstance(policy.model, {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ, "td3": TD3}[algo])
     record = json.loads((out / "env_kwargs.json").read_text())
     env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
     obs, _ = env.reset(seed=123)
