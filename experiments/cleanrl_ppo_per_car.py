@@ -58,12 +58,15 @@ import torch.nn as nn
 from torch.distributions.normal import Normal
 
 ENV_ID = "monorail_env:MonorailTrainPerCar-v1"
+#: The per-car vector ids it runs on (``--env-id``): the straight train's and the line task's.
+ENV_IDS = (ENV_ID, "monorail_env:MonorailLinePerCar-v1")
 CTRL_DT_S = 0.01  # the id's control step, to turn episode_duration into a rollout length
 
 
 def parse_args() -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--env-id", default=ENV_ID, choices=ENV_IDS, help="the per-car vector id to learn on")
     p.add_argument("--total-timesteps", type=int, default=300_000, help="car-steps (num_envs per vector step)")
     p.add_argument("--num-envs", type=int, default=8, help="cars: n_cars (4) x trains")
     p.add_argument("--episode-duration", type=float, default=2.56, help="s; the rollout is one episode")
@@ -100,7 +103,7 @@ def parse_args() -> argparse.Namespace:
 
 
 def make_env(args: argparse.Namespace) -> gym.vector.VectorEnv:
-    envs = gym.make_vec(ENV_ID, num_envs=args.num_envs, episode_duration=args.episode_duration,
+    envs = gym.make_vec(args.env_id, num_envs=args.num_envs, episode_duration=args.episode_duration,
                         num_threads=args.num_threads)
     envs = gym.wrappers.vector.RecordEpisodeStatistics(envs)
     envs = gym.wrappers.vector.ClipAction(envs)
@@ -126,7 +129,7 @@ def ride(args: argparse.Namespace, agent: Agent | None, obs_rms, seed: int) -> l
     """One train (n_cars sub-envs) for one episode: the agent's mean action on observations
     normalised with the training statistics (frozen), or action 0 (the passive damper) for None;
     each car's Sperling indices and D2 maximum from the episode's end."""
-    envs = gym.make_vec(ENV_ID, num_envs=4, episode_duration=args.eval_duration, num_threads=args.num_threads)
+    envs = gym.make_vec(args.env_id, num_envs=4, episode_duration=args.eval_duration, num_threads=args.num_threads)
     envs = gym.wrappers.vector.ClipAction(envs)
     norm = gym.wrappers.vector.NormalizeObservation(envs)
     norm.obs_rms, norm.update_running_mean = copy.deepcopy(obs_rms), False
@@ -218,7 +221,7 @@ def main() -> None:  # noqa: C901 - CleanRL's loop, kept in one piece
     next_obs = torch.Tensor(next_obs_np)
     next_done = torch.zeros(args.num_envs)
     rows: list[dict] = []
-    print(f"{ENV_ID}: {args.num_envs} cars, obs {n_obs}, actions {n_act}; {args.num_iterations} updates of "
+    print(f"{args.env_id}: {args.num_envs} cars, obs {n_obs}, actions {n_act}; {args.num_iterations} updates of "
           f"{args.batch_size} samples ({args.num_steps} steps per car)", flush=True)
 
     for iteration in range(1, args.num_iterations + 1):

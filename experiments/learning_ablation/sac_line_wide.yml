@@ -1,10 +1,10 @@
 # Issue 27 (an off-policy learner that improves on its start): sac_line_zero_init.yml (SAC from scratch
 # on the line, its actor started at the passive damper) exploring wide: target entropy 0 (about 0.24
 # per action before the tanh at a mean near 0; -18, -3 per action, holds it at about 0.012 there) and
-# the actor's initial log-std -1.4. At -18 the from-scratch SAC's deterministic actions sat at |a|
-# 0.6 - 0.8 by 30 k steps, with a spread of 0.085 (median) about them, and its critic ranked them
-# above passive's while they rode +8 % laterally (sac_line_repeat5.yml, the 30 k model): the actor
-# followed its critic where the critic had seen few actions. A wide behaviour policy shows it more.
+# the actor's initial log-std -1.4. At -18 the from-scratch SAC explored with a spread of 0.085 (median,
+# before the tanh; experiments/actor_spread.py on sac_line_repeat5.yml's 30 k model) while it rode
+# +8 % laterally: a critic that has seen few actions about the actor's cannot rank them. A wide
+# behaviour policy shows it more.
 # monorail train --algo sac --env MonorailLine-v1 --conf-file experiments/learning_ablation/sac_line_wide.yml --seed 0 --timesteps 60000 --eval-freq 12500 --eval-episodes 3 --save-freq 12500 --out runs/curves/sac_wide_s0 --no-progress
 MonorailLine-v1:
   per_car:
