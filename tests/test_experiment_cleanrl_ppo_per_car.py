@@ -53,9 +53,11 @@ def test_two_updates_run_the_loop_and_write_the_curve(tmp_path, monkeypatch):
     assert saved["obs_mean"].shape == saved["obs_var"].shape and "actor_mean.0.weight" in saved["agent"]
 
 
-def test_the_evaluation_normalises_with_the_training_statistics_frozen_and_rides_the_mean_action():
+@pytest.mark.parametrize("env_id", ["monorail_env:MonorailTrainPerCar-v1", "monorail_env:MonorailLinePerCar-v1"])
+def test_the_evaluation_normalises_with_the_training_statistics_frozen_and_rides_the_mean_action(env_id):
     """``ride`` sees each observation as the training stack would normalise it with the statistics
-    it is given (left unchanged), and a policy whose mean action is 0 rides exactly as passive."""
+    it is given (left unchanged), and a policy whose mean action is 0 rides exactly as passive, on
+    both ids ``--env-id`` takes."""
     import argparse
 
     import gymnasium as gym
@@ -63,8 +65,9 @@ def test_the_evaluation_normalises_with_the_training_statistics_frozen_and_rides
     from gymnasium.wrappers.utils import RunningMeanStd
 
     m = load_script("cleanrl_ppo_per_car")
-    args = argparse.Namespace(eval_duration=0.05, num_threads=1)
-    probe = gym.make_vec(m.ENV_ID, num_envs=4, episode_duration=0.05)
+    assert env_id in m.ENV_IDS
+    args = argparse.Namespace(env_id=env_id, eval_duration=0.05, num_threads=1)
+    probe = gym.make_vec(env_id, num_envs=4, episode_duration=0.05)
     raw = [probe.reset(seed=2_000_000)[0]]
     for _ in range(4):
         raw.append(probe.step(np.zeros((4, 6), dtype=np.float32))[0])
