@@ -638,7 +638,9 @@ def initialise_actor_at_zero(model: Any, actor_init: Any) -> None:
     """SAC's actor started at action 0 (on the v1 ids: the passive damper): its mean layer's weights
     and bias zero, and its log-std layer's weights zero with the bias ``actor_init["log_std"]``, so
     the untrained policy is passive with a state-independent spread (SB3 starts it at a random
-    mean: on the line +7 % lateral before any learning, docs/control_operating_range.md)."""
+    mean: on the line +7 % lateral before any learning, docs/control_operating_range.md). TQC's and
+    CrossQ's alike; TD3's deterministic actor and its target with ``actor_init: {}``
+    (``_zero_deterministic_actor``)."""
     import torch
 
     actor = getattr(model, "actor", None)
