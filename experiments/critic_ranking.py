@@ -77,12 +77,14 @@ def load_run(spec: str) -> dict[str, Any]:
             "point_power": float(per_car.get("comfort_point_power", 1.0)), "gamma": float(model.gamma)}
 
 
-def branch(run: dict[str, Any], seed: int, t: int, car: int, action_c: np.ndarray | None, horizon: int
+def branch(run: dict[str, Any], seed: int, t: int, car: int, offset: np.ndarray | None, horizon: int
            ) -> tuple[float, float, np.ndarray | None, np.ndarray | None]:
-    """Replay window ``seed`` under the deterministic policy to step ``t``; there give car ``car``
-    ``action_c`` (None: the policy's own) for one step, then the policy for ``horizon`` steps. Returns
-    the car's discounted return from ``t``, its reward at ``t``, and the cars' (normalised obs, mean
-    actions) at ``t``; a return of NaN where the window ended before ``t + horizon``."""
+    """Replay window ``seed`` under the deterministic policy to step ``t``; there give car ``car`` the
+    actor's mean plus ``offset`` (clipped to [-1, 1]; None: the mean itself) for one step, then the
+    policy for ``horizon`` steps. Returns the car's discounted return from ``t``, its reward at
+    ``t``, the cars' normalised observations at ``t`` and the action car ``car`` was given there
+    (both None where the window ended before ``t``); a return of NaN where the window ended before
+    ``t + horizon``."""
     import torch
 
     env = gym.make("monorail_env:MonorailLine-v1", max_episode_steps=-1, **run["env_kwargs"])
@@ -95,12 +97,11 @@ def branch(run: dict[str, Any], seed: int, t: int, car: int, action_c: np.ndarra
         for k in range(t + horizon + 1):
             o = run["norm"].normalize_obs(sl.split_obs(obs)).astype(np.float32)
             with torch.no_grad():
-                mean = run["model"].actor(torch.as_tensor(o), deterministic=True).numpy()
-            act = mean.copy()
+                act = run["model"].actor(torch.as_tensor(o), deterministic=True).numpy()
             if k == t:
-                at_t = (o, mean)
-                if action_c is not None:
-                    act[car] = action_c
+                if offset is not None:
+                    act[car] = np.clip(act[car] + offset, -1.0, 1.0)
+                at_t = (o, act[car].copy())
             obs, _, terminated, truncated, info = env.step(sl.join_actions(act))
             if k >= t:
                 r = float(car_rewards(u, info, run["point_power"])[car])
@@ -131,18 +132,13 @@ def measure(run: dict[str, Any], windows: int, times: list[int], delta: float, h
     rows = []
     jobs = [(SEED_BASE + w, t) for w in range(windows) for t in times]
     for seed, t in tqdm(jobs, desc=run["label"]):
-        car = int(rng.integers(4))
+        car = int(rng.integers(N_CARS))
         direction = rng.normal(size=run["model"].action_space.shape[0])
         direction /= np.linalg.norm(direction)
-        _, _, o, mean = branch(run, seed, t, car, None, 0)  # the state and the actor's mean there
-        if o is None or mean is None:  # the window ended before the branch point
-            dropped.append({"run": run["label"], "seed": seed, "t_step": t})
-            continue
-        a_plus = np.clip(mean[car] + delta * direction, -1.0, 1.0)
-        a_minus = np.clip(mean[car] - delta * direction, -1.0, 1.0)
-        g_plus, r_plus, _, _ = branch(run, seed, t, car, a_plus, horizon)
-        g_minus, r_minus, _, _ = branch(run, seed, t, car, a_minus, horizon)
-        if not (np.isfinite(g_plus) and np.isfinite(g_minus)):
+        # both branches reach the same state; each gives back that state and the action it applied
+        g_plus, r_plus, o, a_plus = branch(run, seed, t, car, delta * direction, horizon)
+        g_minus, r_minus, _, a_minus = branch(run, seed, t, car, -delta * direction, horizon)
+        if o is None or a_plus is None or a_minus is None or not (np.isfinite(g_plus) and np.isfinite(g_minus)):
             dropped.append({"run": run["label"], "seed": seed, "t_step": t})
             continue
         rows.append({"run": run["label"], "seed": seed, "t_step": t, "car": car, "g_plus": g_plus, "g_minus": g_minus,

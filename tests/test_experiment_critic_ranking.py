@@ -38,9 +38,10 @@ def test_a_replayed_state_is_the_same_and_one_changed_action_changes_the_return(
     np.testing.assert_array_equal(mu1, mu2)
     g0, r0, _, _ = m.branch(run, seed, t, 2, None, 0)
     assert g0 == r0 == r1  # no horizon: the step's own reward
-    other = np.clip(mu1[2] + 0.5, -1.0, 1.0)
-    g3, _, o3, _ = m.branch(run, seed, t, 2, other, 30)
+    offset = np.full(mu1.shape, 0.5)
+    g3, _, o3, a3 = m.branch(run, seed, t, 2, offset, 30)
     np.testing.assert_array_equal(o3, o1)  # the branch starts from the same state
+    np.testing.assert_allclose(a3, np.clip(mu1 + offset, -1.0, 1.0))  # the mean there, moved
     assert g3 != g1
 
 
