@@ -42,8 +42,9 @@ if TYPE_CHECKING:  # stable-baselines3 and torch are imported where used: `impor
 
     from ..envs.per_car import CarSlices
 
-ALGOS = ("ppo", "sac", "tqc", "crossq", "td3")
-#: The off-policy ones (a replay buffer, saved beside each checkpoint; ``actor_init`` applies).
+ALGOS = ("ppo", "sac", "tqc", "crossq", "td3", "vtrace")
+#: The off-policy ones with an SB3 replay buffer, saved beside each checkpoint; ``actor_init`` applies
+#: (``vtrace`` replays whole rollouts in memory instead, not saved: agents/vtrace.py).
 OFF_POLICY_ALGOS = ("sac", "tqc", "crossq", "td3")
 #: The off-policy ones with a deterministic actor, which explore by ``noise_type`` / ``noise_std``.
 DETERMINISTIC_ALGOS = ("td3",)
@@ -862,7 +863,9 @@ def _algorithm(algo: str) -> Any:
     clipped double critics, delayed actor updates and a smoothed target), or sb3-contrib's TQC (truncated quantile
     critics, Kuznetsov et al. 2020: SAC whose critics' top quantiles are dropped against the
     overestimation that made SAC drift here) or CrossQ (Bhatt et al. 2024: SAC without target
-    networks, its critics batch-renormalised; the ``contrib`` extra)."""
+    networks, its critics batch-renormalised; the ``contrib`` extra), or ``vtrace``: an off-policy policy
+    gradient with a value baseline (PPO's update on a replay of its last rollouts, each corrected by
+    V-trace; Espeholt et al. 2018)."""
     import stable_baselines3 as sb3
 
     if algo in ("tqc", "crossq"):
@@ -871,6 +874,10 @@ def _algorithm(algo: str) -> Any:
         except ImportError as exc:  # pragma: no cover - exercised only without the extra
             raise ValueError(f"algo = {algo!r} needs sb3-contrib: pip install 'monorail-env[contrib]'") from exc
         return sb3_contrib.TQC if algo == "tqc" else sb3_contrib.CrossQ
+    if algo == "vtrace":  # PPO's update on a replay of recent rollouts, V-trace-corrected (agents/vtrace.py)
+        from .vtrace import VTracePPO
+
+        return VTracePPO
     classes: dict[str, Any] = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
     if algo not in classes:
         raise ValueError(f"algo = {algo!r}: allowed values are {list(ALGOS)}")
