@@ -161,7 +161,8 @@ class VTracePPO(PPO):
         pg_losses, value_losses, kls, clip_fractions = [], [], [], []
         continue_training = True
         for _ in range(self.n_epochs):
-            order = th.as_tensor(np.random.permutation(n), device=self.device)
+            # numpy's global generator, which SB3's set_random_seed seeds, as its RolloutBuffer.get draws
+            order = th.as_tensor(np.random.permutation(n), device=self.device)  # noqa: NPY002
             for start in range(0, n, self.batch_size):
                 idx = order[start:start + self.batch_size]
                 values, log_prob, entropy = self.policy.evaluate_actions(data["obs"][idx], data["act"][idx])

@@ -148,3 +148,17 @@ def test_train_saves_and_reloads_through_sb3policy(tmp_path):
     env = gym.make(f"monorail_env:{record['env_id']}", **record["env_kwargs"])
     obs, _ = env.reset(seed=5)
     np.testing.assert_array_equal(policy.predict(obs)[0], SB3Policy(out).predict(obs)[0])
+
+
+def test_packaged_line_recipe_is_the_reported_runs():
+    """``monorail train --algo vtrace --env MonorailLine-v1`` with no --conf-file trains the recipe
+    whose runs the docs report (experiments/learning_ablation/vtrace_line.yml)."""
+    from pathlib import Path
+
+    from monorail_env.agents.train import load_hyperparams
+
+    repo = Path(__file__).resolve().parents[2]
+    packaged = load_hyperparams("vtrace", "MonorailLine-v1")
+    reported = load_hyperparams("vtrace", "MonorailLine-v1",
+                                str(repo / "experiments" / "learning_ablation" / "vtrace_line.yml"))
+    assert packaged == reported
