@@ -39,7 +39,7 @@ def test_on_policy_targets_are_sb3s_gae_returns():
                 th.zeros(n_envs))
     buf.compute_returns_and_advantage(th.as_tensor(last_values), last_dones)
     targets, advantages, rhos = vtrace_targets(values, last_values, rewards, starts, last_dones,
-                                               np.zeros_like(values), 0.97, 0.9, 1.0, 1.0)
+                                               np.zeros_like(values), gamma=0.97, lam=0.9, rho_bar=1.0, c_bar=1.0)
     np.testing.assert_allclose(targets, buf.returns, rtol=1e-5, atol=1e-5)
     np.testing.assert_array_equal(rhos, 1.0)
     # the policy-gradient advantage r + gamma v_{s+1} - V(x_s), by hand at one step inside an episode
@@ -75,18 +75,32 @@ def test_off_policy_targets_match_the_papers_sum(rho_bar, c_bar):
     rng = np.random.default_rng(1)
     values, last_values, rewards, starts, last_dones = _rollout(rng)
     log_rhos = rng.normal(scale=0.7, size=values.shape)
-    targets, _, rhos = vtrace_targets(values, last_values, rewards, starts, last_dones, log_rhos, 0.95, 0.8,
-                                      rho_bar, c_bar)
+    targets, advantages, rhos = vtrace_targets(values, last_values, rewards, starts, last_dones, log_rhos,
+                                               gamma=0.95, lam=0.8, rho_bar=rho_bar, c_bar=c_bar)
     direct = _direct_vtrace(values, last_values, rewards, starts, last_dones, log_rhos, 0.95, 0.8, rho_bar, c_bar)
     np.testing.assert_allclose(targets, direct, rtol=1e-10, atol=1e-10)
-    assert rhos.max() == pytest.approx(min(rho_bar, np.exp(log_rhos).max()))
+    np.testing.assert_allclose(rhos, np.minimum(rho_bar, np.exp(log_rhos)), rtol=1e-12)
+    # the policy-gradient advantage at every step, the rollout's last and each episode's last included:
+    # r_s + gamma v_{s+1} - V(x_s), with v_{s+1} the next target, last_values after the rollout, 0 at an end
+    n_steps, n_envs = values.shape
+    for s in range(n_steps):
+        for e in range(n_envs):
+            ends = last_dones[e] if s == n_steps - 1 else starts[s + 1, e] == 1
+            v_next = 0.0 if ends else (last_values[e] if s == n_steps - 1 else direct[s + 1, e])
+            assert advantages[s, e] == pytest.approx(rewards[s, e] + 0.95 * v_next - values[s, e], abs=1e-10)
 
 
 @pytest.mark.parametrize(("key", "value"), [("replay_rollouts", 0), ("replay_rollouts", 1.5), ("rho_bar", 0.0),
-                                            ("c_bar", float("nan"))])
+                                            ("c_bar", float("nan")), ("rho_bar", True), ("c_bar", "1"),
+                                            ("clip_range_vf", 0.2)])
 def test_bad_settings_are_refused_by_name(key, value):
     with pytest.raises(ValueError, match=key):
         VTracePPO("MlpPolicy", "Pendulum-v1", **{key: value})
+
+
+def test_a_discrete_action_space_is_refused_by_name():
+    with pytest.raises(ValueError, match="action_space"):
+        VTracePPO("MlpPolicy", "CartPole-v1")
 
 
 def test_update_replays_earlier_rollouts_and_learns_a_bandit():
@@ -107,20 +121,49 @@ def test_update_replays_earlier_rollouts_and_learns_a_bandit():
 
     model = VTracePPO("MlpPolicy", Bandit(), n_steps=64, batch_size=64, n_epochs=4, learning_rate=3e-3,
                       replay_rollouts=3, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
-    seen: list[float] = []
+    checked: list[tuple[float, float, float]] = []
     original = model._replay_batch
 
     def spy():
+        """rho must be pi_prox / mu: the policy at the update's start against each stored rollout's
+        behaviour log-probs, computed here independently of _replay_batch."""
+        log_rhos = []
+        for ro in model._replay:
+            n = ro.rewards.size
+            with th.no_grad():
+                _, log_prob, _ = model.policy.evaluate_actions(th.as_tensor(ro.observations.reshape(n, -1)),
+                                                               th.as_tensor(ro.actions.reshape(n, -1)))
+            log_rhos.append(log_prob.numpy() - ro.behaviour_log_probs.reshape(n))
         batch = original()
-        seen.append(float(th.mean(th.abs(th.log(th.clamp(batch["rho"], min=1e-12))))))
+        np.testing.assert_allclose(batch["rho"].numpy(), np.minimum(1.0, np.exp(np.concatenate(log_rhos))),
+                                   rtol=1e-6)
+        older = np.concatenate(log_rhos[:-1]) if len(log_rhos) > 1 else np.zeros(1)
+        checked.append((float(np.max(np.abs(log_rhos[-1]))), float(np.mean(np.abs(older))),
+                        float(np.mean(np.exp(older) > 1.0))))
         return batch
 
     model._replay_batch = spy
     model.learn(64 * 20)
-    assert len(model._replay) == 3
-    assert max(seen[3:]) > 0.0  # rho < 1 somewhere: the older rollouts were another policy's
+    assert len(model._replay) == 3 and len(checked) == 20
+    # the newest rollout was collected by the update's own starting policy: |log rho| is rounding only
+    assert max(newest for newest, _, _ in checked) < 1e-5
+    # the older ones by earlier policies, and rho_bar = 1 truncates a share of their weights
+    assert min(older for _, older, _ in checked[2:]) > 1e-2
+    assert min(above for _, _, above in checked[2:]) > 0.05
     mean = float(model.predict(np.zeros(1, np.float32), deterministic=True)[0][0])
     assert 0.3 < mean < 0.7
+
+
+def test_a_reloaded_model_trains_again(tmp_path):
+    """model.zip holds no replay: a loaded VTracePPO starts an empty one of its saved length and learns."""
+    model = VTracePPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64, n_epochs=1, replay_rollouts=3,
+                      seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
+    model.learn(64)
+    model.save(tmp_path / "model.zip")
+    loaded = VTracePPO.load(tmp_path / "model.zip", env=gym.make("Pendulum-v1"), device="cpu")
+    assert loaded._replay.maxlen == 3 and len(loaded._replay) == 0
+    loaded.learn(64 * 2, reset_num_timesteps=False)
+    assert len(loaded._replay) == 2 and loaded.num_timesteps == 64 * 3
 
 
 def test_train_saves_and_reloads_through_sb3policy(tmp_path):
@@ -162,3 +205,26 @@ def test_packaged_line_recipe_is_the_reported_runs():
     reported = load_hyperparams("vtrace", "MonorailLine-v1",
                                 str(repo / "experiments" / "learning_ablation" / "vtrace_line.yml"))
     assert packaged == reported
+
+
+def test_composite_recipe_trains_in_ppo_defaults_own_loop():
+    """experiments/learning_ablation/vtrace_line_composite.yml starts from ppo:default's folder and
+    trains in its loop: its per_car (law, gains, roll term, gate) and env_kwargs are that folder's
+    env_kwargs.json, key for key, and its learner is vtrace_line.yml's."""
+    from pathlib import Path
+
+    from monorail_env.agents.train import load_hyperparams, policy_folder
+
+    repo = Path(__file__).resolve().parents[2]
+    ablation = repo / "experiments" / "learning_ablation"
+    composite = load_hyperparams("vtrace", "MonorailLine-v1", str(ablation / "vtrace_line_composite.yml"))
+    start = repo / composite["init_from"]
+    assert start.resolve() == policy_folder("ppo", "default").resolve()
+    record = json.loads((start / "env_kwargs.json").read_text())
+    assert composite["per_car"] == record["per_car"]
+    assert composite["env_kwargs"] == record["env_kwargs"]
+    learner = load_hyperparams("vtrace", "MonorailLine-v1", str(ablation / "vtrace_line.yml"))
+    for key in ("per_car", "env_kwargs", "init_from", "n_timesteps"):
+        learner.pop(key, None)
+        composite.pop(key, None)
+    assert composite == learner
