@@ -74,11 +74,11 @@ def load_run(spec: str) -> dict[str, Any]:
     n = int(steps) * N_CARS  # a train step of each car counts once in SB3 (monorail train's checkpoints)
     stem = run / "checkpoints" / f"{info['algo']}_MonorailLine-v1"
     model = _algorithm(info["algo"]).load(f"{stem}_{n}_steps.zip", device="cpu")
-    with open(f"{stem.parent / (stem.name + '_vecnormalize')}_{n}_steps.pkl", "rb") as fh:
+    with open(f"{stem}_vecnormalize_{n}_steps.pkl", "rb") as fh:
         norm = pickle.load(fh)
     return {"label": label, "spec": spec, "model": model, "norm": norm, "env_kwargs": record["env_kwargs"],
             "point_power": float(per_car.get("comfort_point_power", 1.0)), "gamma": float(model.gamma),
-            "replay_buffer": Path(f"{stem.parent / (stem.name + '_replay_buffer')}_{n}_steps.pkl")}
+            "replay_buffer": Path(f"{stem}_replay_buffer_{n}_steps.pkl")}
 
 
 def branch(run: dict[str, Any], seed: int, t: int, car: int, offset: np.ndarray | None, horizon: int

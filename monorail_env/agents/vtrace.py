@@ -198,15 +198,15 @@ class VTracePPO(PPO):
                 adv = data["adv"][idx]
                 if self.normalize_advantage and len(adv) > 1:
                     adv = (adv - adv.mean()) / (adv.std() + ADVANTAGE_STD_EPS)
-                ratio = th.exp(log_prob - data["logp"][idx])
+                log_ratio = log_prob - data["logp"][idx]
+                ratio = th.exp(log_ratio)
                 surrogate = th.min(adv * ratio, adv * th.clamp(ratio, 1 - clip_range, 1 + clip_range))
                 policy_loss = -(data["rho"][idx] * surrogate).mean()
                 value_loss = F.mse_loss(values.flatten(), data["target"][idx])
                 entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
                 with th.no_grad():
-                    log_ratio = log_prob - data["logp"][idx]
-                    kl = float(th.mean((th.exp(log_ratio) - 1) - log_ratio))
+                    kl = float(th.mean((ratio - 1) - log_ratio))
                 pg_losses.append(policy_loss.item())
                 value_losses.append(value_loss.item())
                 entropy_losses.append(entropy_loss.item())

@@ -4,6 +4,7 @@ on-policy; the paper's n-step sum, off-policy), and the learner's update, save a
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -11,6 +12,9 @@ import pytest
 import torch as th
 
 from monorail_env.agents.vtrace import VTracePPO, vtrace_targets
+
+REPO = Path(__file__).resolve().parents[2]
+ABLATION = REPO / "experiments" / "learning_ablation"
 
 
 def _rollout(rng: np.random.Generator, n_steps: int = 12, n_envs: int = 3):
@@ -196,34 +200,31 @@ def test_train_saves_and_reloads_through_sb3policy(tmp_path):
 def test_packaged_line_recipe_is_the_reported_runs():
     """``monorail train --algo vtrace --env MonorailLine-v1`` with no --conf-file trains the recipe
     whose runs the docs report (experiments/learning_ablation/vtrace_line.yml)."""
-    from pathlib import Path
-
     from monorail_env.agents.train import load_hyperparams
 
-    repo = Path(__file__).resolve().parents[2]
     packaged = load_hyperparams("vtrace", "MonorailLine-v1")
-    reported = load_hyperparams("vtrace", "MonorailLine-v1",
-                                str(repo / "experiments" / "learning_ablation" / "vtrace_line.yml"))
+    reported = load_hyperparams("vtrace", "MonorailLine-v1", str(ABLATION / "vtrace_line.yml"))
     assert packaged == reported
 
 
 def test_composite_recipe_trains_in_ppo_defaults_own_loop():
     """experiments/learning_ablation/vtrace_line_composite.yml starts from ppo:default's folder and
     trains in its loop: its per_car (law, gains, roll term, gate) and env_kwargs are that folder's
-    env_kwargs.json, key for key, and its learner is vtrace_line.yml's."""
-    from pathlib import Path
-
+    env_kwargs.json, key for key, and its learner is vtrace_line.yml's. vtrace_line_chain.yml is the
+    same recipe from another start."""
     from monorail_env.agents.train import load_hyperparams, policy_folder
 
-    repo = Path(__file__).resolve().parents[2]
-    ablation = repo / "experiments" / "learning_ablation"
-    composite = load_hyperparams("vtrace", "MonorailLine-v1", str(ablation / "vtrace_line_composite.yml"))
-    start = repo / composite["init_from"]
+    composite = load_hyperparams("vtrace", "MonorailLine-v1", str(ABLATION / "vtrace_line_composite.yml"))
+    chain = load_hyperparams("vtrace", "MonorailLine-v1", str(ABLATION / "vtrace_line_chain.yml"))
+    assert chain["init_from"] == "runs/curves/vtrace300_s0"
+    assert {k: v for k, v in chain.items() if k != "init_from"} == {
+        k: v for k, v in composite.items() if k != "init_from"}
+    start = REPO / composite["init_from"]
     assert start.resolve() == policy_folder("ppo", "default").resolve()
     record = json.loads((start / "env_kwargs.json").read_text())
     assert composite["per_car"] == record["per_car"]
     assert composite["env_kwargs"] == record["env_kwargs"]
-    learner = load_hyperparams("vtrace", "MonorailLine-v1", str(ablation / "vtrace_line.yml"))
+    learner = load_hyperparams("vtrace", "MonorailLine-v1", str(ABLATION / "vtrace_line.yml"))
     for key in ("per_car", "env_kwargs", "init_from", "n_timesteps"):
         learner.pop(key, None)
         composite.pop(key, None)

@@ -2,8 +2,9 @@
 # ppo_per_car.yml learning off policy. Each update passes over the last 4 rollouts (4 x 4096 car-steps,
 # collected by up to three earlier policies), every step's return corrected to the current policy by
 # V-trace (rho_bar = c_bar = 1, IMPALA's), 3 epochs in place of PPO's 10 so that each step is passed
-# over about as often (up to 12 times against 10; target_kl may stop an update early). The line entry is experiments/learning_ablation/vtrace_line.yml's,
-# whose three from-scratch runs docs/control_operating_range.md reports.
+# over about as often (up to 12 times against 10; target_kl may stop an update early). The line entry
+# is experiments/learning_ablation/vtrace_line.yml's, whose from-scratch runs
+# docs/control_operating_range.md reports.
 MonorailTrain-v1: &monorail-vtrace-per-car
   per_car: true
   n_envs: 4
